@@ -1,0 +1,1 @@
+# bench: populated by its issue; see README.md.

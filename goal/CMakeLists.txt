@@ -1,0 +1,1 @@
+# goal: populated by its issue; see README.md.

@@ -1,0 +1,1 @@
+# kernels: populated by its issue; see README.md.

@@ -1,0 +1,1 @@
+# runtime: populated by its issue; see README.md.

@@ -1,0 +1,1 @@
+# targets: populated by its issue; see README.md.

@@ -1,0 +1,1 @@
+# tests: see tests/README.md

@@ -1,0 +1,11 @@
+// The `i2a` command-line tool: one function per sub-command, each in its own
+// file, each returning the process exit code (0 ok, 1 failure with a one-line
+// message on stderr, 2 usage error).
+#pragma once
+
+namespace i2a::cli {
+
+int inspect_main(int argc, char** argv);   // i2a inspect POLICY
+int synth_main(int argc, char** argv);     // i2a synth --config paper|small --seed N -o POLICY
+
+}  // namespace i2a::cli

@@ -1,0 +1,37 @@
+#include <cstdio>
+#include <cstring>
+
+#include "tools/i2a/commands.h"
+
+namespace {
+
+struct Command {
+  const char* name;
+  int (*main)(int argc, char** argv);
+  const char* summary;
+};
+
+constexpr Command kCommands[] = {
+    {"inspect", i2a::cli::inspect_main, "print a policy file's metadata, tensors and checksums"},
+    {"synth", i2a::cli::synth_main, "write a policy of paper or small size with seeded random weights"},
+};
+
+void usage() {
+  std::fprintf(stderr, "usage: i2a COMMAND [ARGS]\n\ncommands:\n");
+  for (const Command& c : kCommands) std::fprintf(stderr, "  %-10s %s\n", c.name, c.summary);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  if (argc < 2 || std::strcmp(argv[1], "--help") == 0 || std::strcmp(argv[1], "-h") == 0) {
+    usage();
+    return argc < 2 ? 2 : 0;
+  }
+  for (const Command& c : kCommands) {
+    if (std::strcmp(argv[1], c.name) == 0) return c.main(argc - 1, argv + 1);
+  }
+  std::fprintf(stderr, "i2a: unknown command '%s'\n", argv[1]);
+  usage();
+  return 2;
+}

@@ -1,0 +1,30 @@
+#!/usr/bin/env bash
+# Installs, from Debian 12's own packages only, everything i2a-rt builds,
+# tests and runs with. Skips what is already present; needs root (or sudo).
+set -euo pipefail
+
+packages=(
+  # toolchain
+  g++ cmake make pkg-config git clang-14 libclang-rt-14-dev
+  # libraries the C++ code links
+  libeigen3-dev libopencv-dev libfcl-dev libccd-dev liboctomap-dev
+  libxxhash-dev libnanoflann-dev librandom123-dev
+  # test and benchmark frameworks
+  libgtest-dev libgmock-dev libbenchmark-dev
+  # exporter and Python reference (run by /usr/bin/python3)
+  python3 python3-numpy python3-torch python3-xxhash
+)
+
+missing=()
+for p in "${packages[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+done
+if [ ${#missing[@]} -eq 0 ]; then
+  echo "install-deps: all ${#packages[@]} packages present"
+  exit 0
+fi
+echo "install-deps: installing ${missing[*]}"
+SUDO=""
+[ "$(id -u)" -eq 0 ] || SUDO=sudo
+$SUDO apt-get update -q
+DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -q --no-install-recommends "${missing[@]}"
