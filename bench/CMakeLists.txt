@@ -1,1 +1,7 @@
-# bench: populated by its issue; see README.md.
+# benchmarks by topic; each folder that exists is added
+find_package(benchmark REQUIRED)
+foreach(topic model_format runtime kernels goal targets)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${topic}/CMakeLists.txt)
+    add_subdirectory(${topic})
+  endif()
+endforeach()

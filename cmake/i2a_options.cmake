@@ -5,6 +5,11 @@ target_compile_options(i2a_warnings INTERFACE
   -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wno-sign-conversion
   -Wnon-virtual-dtor -Wold-style-cast -Wcast-align -Woverloaded-virtual
   -Wnull-dereference -Wdouble-promotion -Wformat=2 -Wimplicit-fallthrough)
+# GCC 12 reports -Wrestrict false positives inside libstdc++'s std::string
+# operator+ at -O2 (GCC bug 105651); they are not in our code.
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+  target_compile_options(i2a_warnings INTERFACE -Wno-restrict)
+endif()
 if(I2A_WERROR)
   target_compile_options(i2a_warnings INTERFACE -Werror)
 endif()

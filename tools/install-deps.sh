@@ -8,7 +8,7 @@ packages=(
   g++ cmake make pkg-config git clang-14 libclang-rt-14-dev
   # libraries the C++ code links
   libeigen3-dev libopencv-dev libfcl-dev libccd-dev liboctomap-dev
-  libxxhash-dev libnanoflann-dev librandom123-dev
+  libxxhash-dev libssl-dev libnanoflann-dev librandom123-dev
   # test and benchmark frameworks
   libgtest-dev libgmock-dev libbenchmark-dev
   # exporter and Python reference (run by /usr/bin/python3)

@@ -1,0 +1,23 @@
+# Fuzz targets: each fuzz_*.cpp defines LLVMFuzzerTestOneInput for one parser.
+# With -DI2A_FUZZ=ON (clang) they link libFuzzer and are run for a bounded time
+# by tools/run-fuzzers.sh; in every other build they link replay_main.cpp,
+# which feeds them their seed corpus plus deterministic mutations, so each
+# target is compiled and exercised by ctest (and under ASan/UBSan) everywhere.
+#
+# i2a_add_fuzzer(NAME SOURCE LIBS...)
+function(i2a_add_fuzzer name source)
+  add_executable(${name} ${source})
+  target_link_libraries(${name} PRIVATE ${ARGN} i2a_warnings)
+  target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR})
+  set(corpus ${CMAKE_CURRENT_SOURCE_DIR}/corpus/${name})
+  if(I2A_FUZZ)
+    target_compile_options(${name} PRIVATE -fsanitize=fuzzer,address,undefined)
+    target_link_options(${name} PRIVATE -fsanitize=fuzzer,address,undefined)
+  else()
+    target_sources(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/replay_main.cpp)
+    add_test(NAME ${name}.replay COMMAND ${name} ${corpus} --mutations 20000 --seed 1)
+    set_tests_properties(${name}.replay PROPERTIES ENVIRONMENT "${I2A_TEST_ENV}")
+  endif()
+endfunction()
+
+i2a_add_fuzzer(fuzz_npy fuzz_npy.cpp i2a_common)
