@@ -26,15 +26,29 @@ std::vector<float> cumulative_alphas(const std::vector<float>& betas) {
 NoiseSchedule scaled_linear_schedule(uint32_t timesteps, double beta_start, double beta_end) {
   NoiseSchedule s;
   s.betas.resize(timesteps);
-  // torch.linspace in float32: step in float32, the first half counted up
-  // from start, the second half down from end.
+  // torch.linspace in float32, as torch's CPU kernel evaluates it: step in
+  // float32; blocks of 8 lanes (Vectorized<float>::arange) start at
+  // start + step * i below the halfway point and at end - step * (T - 1 - i)
+  // above it, lane k adding k * step to the block's base; the tail past the
+  // last full block is evaluated element by element. Reproducing the blocks
+  // matters: the naive formula differs by an ulp in a quarter of the entries.
   const auto start = static_cast<float>(std::sqrt(beta_start));
   const auto end = static_cast<float>(std::sqrt(beta_end));
   const float step = timesteps > 1 ? (end - start) / static_cast<float>(timesteps - 1) : 0.0f;
   const uint32_t halfway = timesteps / 2;
+  auto element = [&](uint32_t i) {
+    return i < halfway ? start + step * static_cast<float>(i) : end - step * static_cast<float>(timesteps - 1 - i);
+  };
+  constexpr uint32_t kLanes = 8;
+  const uint32_t full = timesteps / kLanes * kLanes;
   for (uint32_t i = 0; i < timesteps; ++i) {
-    const float v = i < halfway ? start + step * static_cast<float>(i)
-                                : end - step * static_cast<float>(timesteps - 1 - i);
+    float v;
+    if (i < full) {
+      const uint32_t block = i / kLanes * kLanes;
+      v = element(block) + static_cast<float>(i - block) * step;
+    } else {
+      v = element(i);
+    }
     s.betas[i] = v * v;
   }
   s.alphas_cumprod = cumulative_alphas(s.betas);

@@ -146,7 +146,7 @@ Status check_header(const uint8_t* b, size_t size, FileSummary* s) {
 }
 
 Status parse_metadata(const uint8_t* b, const FileSummary& s, uint64_t count, std::vector<MetadataEntry>* out) {
-  if (count > 4096) return fail("metadata_count " + std::to_string(count) + " is implausible (format 1.0 has 47 keys)");
+  if (count > 4096) return fail("metadata_count " + std::to_string(count) + " is implausible (format 1.0 has 46 keys)");
   Cursor cur(b + kHeaderSize, s.metadata_size);
   out->reserve(count);
   for (uint64_t i = 0; i < count; ++i) {

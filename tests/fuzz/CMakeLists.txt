@@ -21,3 +21,8 @@ function(i2a_add_fuzzer name source)
 endfunction()
 
 i2a_add_fuzzer(fuzz_npy fuzz_npy.cpp i2a_common)
+i2a_add_fuzzer(fuzz_policy_file fuzz_policy_file.cpp i2a_model_format PkgConfig::XXHASH)
+if(TARGET i2a_model_format_test_util)
+  add_executable(make_policy_corpus make_policy_corpus.cpp)
+  target_link_libraries(make_policy_corpus PRIVATE i2a_model_format_test_util i2a_warnings)
+endif()

@@ -1,0 +1,7 @@
+add_library(i2a_model_format_test_util STATIC policy_test_util.cpp)
+target_include_directories(i2a_model_format_test_util PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(i2a_model_format_test_util PUBLIC i2a_model_format PRIVATE PkgConfig::XXHASH i2a_warnings)
+
+i2a_add_gtest(model_format_tests
+  SOURCES policy_reader_corrupt_test.cpp policy_roundtrip_test.cpp
+  LIBS i2a_model_format_test_util i2a_model_format i2a_common)

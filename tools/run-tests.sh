@@ -1,0 +1,24 @@
+#!/usr/bin/env bash
+# The test command: installs what the tests need, then
+#   1. Release build (warnings as errors) and the whole ctest suite;
+#   2. ASan + UBSan build and the whole suite again;
+#   3. libFuzzer (clang) on every parser for I2A_FUZZ_SECONDS each (default 30).
+# Tests that need ../shared skip with a message when it is absent.
+# Set I2A_QUICK=1 to run step 1 only.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+bash tools/install-deps.sh
+jobs=$(nproc)
+
+echo "== Release build and tests"
+bash tools/build.sh Release >/dev/null
+(cd build/release && ctest -j"$jobs" --output-on-failure --timeout 900)
+[ "${I2A_QUICK:-0}" = 1 ] && exit 0
+
+echo "== ASan + UBSan build and tests"
+bash tools/build.sh Sanitize -DI2A_BUILD_BENCH=OFF >/dev/null
+(cd build/sanitize && ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 \
+   ctest -j"$jobs" --output-on-failure --timeout 1800 -LE no_sanitize)
+
+echo "== libFuzzer on every parser"
+bash tools/run-fuzzers.sh "${I2A_FUZZ_SECONDS:-30}"
