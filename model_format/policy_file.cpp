@@ -271,10 +271,25 @@ Status check_layout(const PolicyConfig& config, std::span<const TensorView> tens
   return Status::ok();
 }
 
+// An IEEE float is NaN or Inf iff all its exponent bits are set. Scanning
+// the bit patterns with a branch-free reduction keeps this at memory speed
+// (it runs over every weight at every load); the slow path only locates the
+// first bad element for the message.
+template <typename Bits>
+bool all_finite(const Bits* p, uint64_t n, Bits exponent_mask) {
+  Bits bad = 0;
+  for (uint64_t i = 0; i < n; ++i) bad |= static_cast<Bits>(((p[i] & exponent_mask) == exponent_mask) ? 1 : 0);
+  return bad == 0;
+}
+
 Status check_finite(std::span<const TensorView> tensors) {
   for (const TensorView& t : tensors) {
     if (t.dtype != DType::kF32 && t.dtype != DType::kF64) continue;
     const uint64_t n = t.num_elements();
+    // Tensor data is 64-byte aligned (SPEC §1), so these loads are aligned.
+    const bool ok = t.dtype == DType::kF32 ? all_finite(static_cast<const uint32_t*>(t.data), n, uint32_t{0x7f800000u})
+                                           : all_finite(static_cast<const uint64_t*>(t.data), n, uint64_t{0x7ff0000000000000ull});
+    if (ok) continue;
     for (uint64_t i = 0; i < n; ++i) {
       const double v = t.dtype == DType::kF32 ? static_cast<double>(load<float>(static_cast<const uint8_t*>(t.data) + 4 * i))
                                               : load<double>(static_cast<const uint8_t*>(t.data) + 8 * i);
@@ -408,7 +423,10 @@ Result<std::unique_ptr<PolicyFile>> PolicyFile::open(const std::string& path, co
     ::close(fd);
     return with_path(fail("file is " + std::to_string(size) + " bytes, shorter than the 128-byte header (truncated or not a policy file)"));
   }
-  void* map = mmap(nullptr, size, PROT_READ, MAP_PRIVATE, fd, 0);
+  // MAP_POPULATE faults every page in at once (cheaper than one fault per
+  // page during validation) and, for the runtime, keeps page faults out of
+  // the first inference.
+  void* map = mmap(nullptr, size, PROT_READ, MAP_PRIVATE | MAP_POPULATE, fd, 0);
   ::close(fd);
   if (map == MAP_FAILED) return with_path(fail(std::string("mmap failed: ") + std::strerror(errno)));
   std::unique_ptr<PolicyFile> file(new PolicyFile());

@@ -1,0 +1,3 @@
+add_executable(policy_load_bench policy_load_bench.cpp)
+target_link_libraries(policy_load_bench PRIVATE i2a_model_format i2a_warnings)
+target_include_directories(policy_load_bench PRIVATE ${PROJECT_SOURCE_DIR})
