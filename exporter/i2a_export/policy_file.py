@@ -120,8 +120,13 @@ def _encode_value(key, value):
     return vtype, count, bytes(out)
 
 
-def serialize_policy(metadata, tensors):
-    """Returns the file's bytes. metadata: dict; tensors: [(name, ndarray)]."""
+def _plan(metadata, tensors):
+    """Checks the inputs and lays the file out (SPEC §1).
+
+    Returns (sections, arrays, file_size, header_fields): `sections` is the
+    bytes of [HEADER_SIZE, data_offset) -- metadata, padding, table, padding
+    -- and `arrays` the little-endian C-contiguous tensors in file order.
+    """
     missing = sorted(set(METADATA_KEYS) - set(metadata))
     unknown = sorted(set(metadata) - set(METADATA_KEYS))
     if missing:
@@ -137,60 +142,84 @@ def serialize_policy(metadata, tensors):
 
     names = set()
     table = bytearray()
-    blobs = []
+    arrays = []
     offset = 0
     for name, array in tensors:
         if name in names:
             raise PolicyFileError(f"tensor '{name}': duplicate name")
         names.add(name)
         array = np.asarray(array)
-        dtype = array.dtype.newbyteorder("<") if array.dtype.byteorder == ">" else array.dtype
-        if np.dtype(dtype) not in _DTYPES:
+        dtype = np.dtype(array.dtype).newbyteorder("<") if array.dtype.byteorder == ">" else np.dtype(array.dtype)
+        if dtype not in _DTYPES:
             raise PolicyFileError(f"tensor '{name}': unsupported dtype {array.dtype}")
         if array.ndim > 8 or any(d == 0 for d in array.shape):
             raise PolicyFileError(f"tensor '{name}': shape {array.shape} not storable (ndim <= 8, no zero dims)")
-        data = np.ascontiguousarray(array, dtype=np.dtype(dtype).newbyteorder("<")).tobytes()
+        array = np.ascontiguousarray(array, dtype=dtype.newbyteorder("<"))
         nb = name.encode("ascii")
         table += struct.pack("<H", len(nb)) + nb
-        table += struct.pack("<BBBB", _DTYPES[np.dtype(dtype)], 0, array.ndim, 0)
+        table += struct.pack("<BBBB", _DTYPES[dtype], 0, array.ndim, 0)
         table += struct.pack(f"<{array.ndim}Q", *array.shape)
-        table += struct.pack("<QQ", offset, len(data))
-        blobs.append(data)
-        offset = _align(offset + len(data))
+        table += struct.pack("<QQ", offset, array.nbytes)
+        arrays.append(array)
+        offset = _align(offset + array.nbytes)
 
-    out = bytearray(HEADER_SIZE)
-    out += meta
-    metadata_size = len(meta)
-    out += bytes(_align(len(out)) - len(out))
-    table_offset = len(out)
-    out += table
-    out += bytes(_align(len(out)) - len(out))
-    data_offset = len(out)
-    for blob in blobs:
-        out += blob
-        out += bytes(_align(len(out)) - len(out))
-    file_size = len(out)
+    sections = bytearray(meta)
+    sections += bytes(_align(HEADER_SIZE + len(sections)) - HEADER_SIZE - len(sections))
+    table_offset = HEADER_SIZE + len(sections)
+    sections += table
+    sections += bytes(_align(HEADER_SIZE + len(sections)) - HEADER_SIZE - len(sections))
+    data_offset = HEADER_SIZE + len(sections)
+    file_size = data_offset + offset
+    fields = dict(metadata_size=len(meta), metadata_count=len(metadata), table_offset=table_offset,
+                  table_size=len(table), tensor_count=len(arrays), data_offset=data_offset)
+    return bytes(sections), arrays, file_size, fields
 
-    meta_checksum = xxhash.xxh64_intdigest(bytes(out[HEADER_SIZE:data_offset]), seed=0)
-    data_checksum = xxhash.xxh64_intdigest(bytes(out[data_offset:]), seed=0)
+
+def _data_chunks(arrays):
+    """The data section: each tensor's bytes, then zero padding to 64."""
+    for array in arrays:
+        yield memoryview(array.reshape(-1)).cast("B")
+        pad = _align(array.nbytes) - array.nbytes
+        if pad:
+            yield bytes(pad)
+
+
+def _header(fields, file_size, meta_checksum, data_checksum):
     header = MAGIC + struct.pack(
         "<HHIIIQQQQQQQQQQQQ",
         VERSION[0], VERSION[1], BYTE_ORDER_MARK, HEADER_SIZE, ALIGNMENT,
-        file_size, HEADER_SIZE, metadata_size, len(metadata), table_offset, len(table),
-        len(tensors), data_offset, file_size - data_offset, meta_checksum, data_checksum, 0)
+        file_size, HEADER_SIZE, fields["metadata_size"], fields["metadata_count"], fields["table_offset"],
+        fields["table_size"], fields["tensor_count"], fields["data_offset"], file_size - fields["data_offset"],
+        meta_checksum, data_checksum, 0)
     assert len(header) == 120
-    header += struct.pack("<Q", xxhash.xxh64_intdigest(header, seed=0))
-    out[:HEADER_SIZE] = header
-    return bytes(out)
+    return header + struct.pack("<Q", xxhash.xxh64_intdigest(header, seed=0))
+
+
+def serialize_policy(metadata, tensors):
+    """Returns the whole file's bytes (for tests; write_policy streams)."""
+    sections, arrays, file_size, fields = _plan(metadata, tensors)
+    data = b"".join(bytes(c) for c in _data_chunks(arrays))
+    header = _header(fields, file_size, xxhash.xxh64_intdigest(sections, seed=0),
+                     xxhash.xxh64_intdigest(data, seed=0))
+    return header + sections + data
 
 
 def write_policy(path, metadata, tensors):
-    """Writes atomically (temporary file, fsync, rename): never a half file."""
-    data = serialize_policy(metadata, tensors)
+    """Streams the file to disk tensor by tensor, so memory stays at the
+    size of the inputs (no second copy of the weights); atomically: a
+    temporary file, fsync, rename, never a half file under `path`."""
+    sections, arrays, file_size, fields = _plan(metadata, tensors)
     tmp = f"{path}.tmp"
     try:
         with open(tmp, "wb") as f:
-            f.write(data)
+            f.write(bytes(HEADER_SIZE))
+            f.write(sections)
+            data_hash = xxhash.xxh64(seed=0)
+            for chunk in _data_chunks(arrays):
+                data_hash.update(chunk)
+                f.write(chunk)
+            f.seek(0)
+            f.write(_header(fields, file_size, xxhash.xxh64_intdigest(sections, seed=0), data_hash.intdigest()))
             f.flush()
             os.fsync(f.fileno())
         os.replace(tmp, path)
@@ -198,7 +227,7 @@ def write_policy(path, metadata, tensors):
         if os.path.exists(tmp):
             os.remove(tmp)
         raise
-    return len(data)
+    return file_size
 
 
 def read_policy(path):
