@@ -5,6 +5,9 @@ include(GoogleTest)
 
 # Directory of the shared golden data, passed to tests as I2A_SHARED_DIR.
 # Tests that need it skip with a clear message when it does not exist.
+# (A list-valued ENVIRONMENT cannot pass through gtest_discover_tests, so
+# gtest binaries get the three directories compiled in, see test_paths.h,
+# and only I2A_SHARED_DIR through the environment.)
 set(I2A_TEST_ENV "I2A_SHARED_DIR=${I2A_SHARED_DIR};I2A_SOURCE_DIR=${PROJECT_SOURCE_DIR};I2A_BUILD_DIR=${PROJECT_BINARY_DIR}")
 
 # i2a_add_gtest(NAME SOURCES... LIBS lib...) : one gtest binary, its cases
@@ -14,7 +17,11 @@ function(i2a_add_gtest name)
   add_executable(${name} ${ARG_SOURCES})
   target_link_libraries(${name} PRIVATE ${ARG_LIBS} GTest::gtest GTest::gtest_main i2a_warnings)
   target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR})
-  gtest_discover_tests(${name} PROPERTIES ENVIRONMENT "${I2A_TEST_ENV}" DISCOVERY_TIMEOUT 60)
+  target_compile_definitions(${name} PRIVATE
+    I2A_TEST_SHARED_DIR="${I2A_SHARED_DIR}"
+    I2A_TEST_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+    I2A_TEST_BUILD_DIR="${PROJECT_BINARY_DIR}")
+  gtest_discover_tests(${name} PROPERTIES ENVIRONMENT "I2A_SHARED_DIR=${I2A_SHARED_DIR}" DISCOVERY_TIMEOUT 60)
 endfunction()
 
 foreach(topic common model_format cli exporter python runtime kernels goal targets fuzz)

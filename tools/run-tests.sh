@@ -2,7 +2,9 @@
 # The test command: installs what the tests need, then
 #   1. Release build (warnings as errors) and the whole ctest suite;
 #   2. ASan + UBSan build and the whole suite again;
-#   3. libFuzzer (clang) on every parser for I2A_FUZZ_SECONDS each (default 30).
+#   3. ThreadSanitizer build of the threaded code (worker pool handoff,
+#      1 vs 2 thread determinism of the engine and of the goal stage);
+#   4. libFuzzer (clang) on every parser for I2A_FUZZ_SECONDS each (default 30).
 # Tests that need ../shared skip with a message when it is absent.
 # Set I2A_QUICK=1 to run step 1 only.
 set -euo pipefail
@@ -19,6 +21,11 @@ echo "== ASan + UBSan build and tests"
 bash tools/build.sh Sanitize -DI2A_BUILD_BENCH=OFF >/dev/null
 (cd build/sanitize && ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 \
    ctest -j"$jobs" --output-on-failure --timeout 1800 -LE no_sanitize)
+
+echo "== ThreadSanitizer: the thread handoff and 1 vs 2 thread runs"
+I2A_TARGETS="runtime_unit_test runtime_engine_test goal_registration_test goal_stage_test" bash tools/build.sh Tsan -DI2A_BUILD_BENCH=OFF >/dev/null
+(cd build/tsan && TSAN_OPTIONS="halt_on_error=1 second_deadlock_stack=1" \
+   ctest -j"$jobs" --output-on-failure --timeout 1800 -R "WorkerPool|Determinism|OneAndTwoThreads")
 
 echo "== libFuzzer on every parser"
 bash tools/run-fuzzers.sh "${I2A_FUZZ_SECONDS:-30}"

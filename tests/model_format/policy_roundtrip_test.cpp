@@ -14,6 +14,7 @@
 #include "model_format/policy_metadata.h"
 #include "model_format/synthetic_policy.h"
 #include "tests/model_format/policy_test_util.h"
+#include "tests/test_paths.h"
 
 namespace i2a::model_format {
 namespace {
@@ -137,10 +138,7 @@ TEST(PolicyRoundTrip, PaperLayoutHasThePaperParameterCount) {
   EXPECT_NEAR(static_cast<double>(params - backbone), 2.9e6, 0.1e6);
 }
 
-std::string shared_dir() {
-  const char* env = std::getenv("I2A_SHARED_DIR");
-  return env ? env : "";
-}
+using i2a::testing::shared_dir;
 
 TEST(NoiseSchedule, MatchesTheOfficialTables) {
   const std::string dir = shared_dir() + "/fixtures/official/small";

@@ -7,5 +7,8 @@ namespace i2a::cli {
 
 int inspect_main(int argc, char** argv);   // i2a inspect POLICY
 int synth_main(int argc, char** argv);     // i2a synth --config paper|small --seed N -o POLICY
+int infer_main(int argc, char** argv);     // i2a infer --policy POLICY --inputs DIR --out DIR [...]
+int goal_main(int argc, char** argv);      // i2a goal --rgb F --depth F ... --out DIR (imagined goal, T_obj)
+int register_main(int argc, char** argv);  // i2a register --source A.ply --target B.ply --out T.txt
 
 }  // namespace i2a::cli

@@ -14,6 +14,9 @@ struct Command {
 constexpr Command kCommands[] = {
     {"inspect", i2a::cli::inspect_main, "print a policy file's metadata, tensors and checksums"},
     {"synth", i2a::cli::synth_main, "write a policy of paper or small size with seeded random weights"},
+    {"infer", i2a::cli::infer_main, "run one inference: inputs dir -> output_trajectory.npy (--dump: intermediates)"},
+    {"goal", i2a::cli::goal_main, "imagined goal: goal RGB / xyz point image, goal cloud and T_obj from a scene"},
+    {"register", i2a::cli::register_main, "correspondence-free rigid registration of two PLY clouds"},
 };
 
 void usage() {

@@ -1,0 +1,225 @@
+#include "goal/anchor_pose_estimation.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <limits>
+
+#include <opencv2/imgproc.hpp>
+
+#include "goal/kd_tree.h"
+
+namespace i2a::goal {
+namespace {
+
+int bin_of(const Rgb8& c) { return (c[0] >> 4) * 256 + (c[1] >> 4) * 16 + (c[2] >> 4); }
+
+struct Score {
+  double f = 0.0, precision = 0.0, recall = 0.0;
+};
+
+// Precision: share of the posed model's z-buffered pixels (quarter
+// resolution) that fall on the anchor mask.
+double silhouette_precision(const std::vector<Eigen::Vector3d>& model, const RigidTransform& pose, const cv::Mat& mask, const Intrinsics& k) {
+  const int w = std::max(1, mask.cols / 4), h = std::max(1, mask.rows / 4);
+  const Intrinsics kq = k.scaled(0.25);
+  std::vector<double> zbuf(static_cast<size_t>(w) * static_cast<size_t>(h), std::numeric_limits<double>::infinity());
+  // A quarter-resolution cell is on the mask if any of its pixels is (the
+  // mask holds 0/1: averaging would round partly covered cells to 0 and
+  // favour models smaller than the anchor).
+  cv::Mat small;
+  cv::resize(mask * 255, small, cv::Size(w, h), 0, 0, cv::INTER_AREA);
+  std::vector<uint8_t> hit(zbuf.size(), 0);
+  for (const Eigen::Vector3d& m : model) {
+    const Eigen::Vector3d q = pose.apply(m);
+    const auto px = kq.project(q, w, h);
+    if (!px) continue;
+    const size_t i = static_cast<size_t>(px->y()) * static_cast<size_t>(w) + static_cast<size_t>(px->x());
+    if (q.z() < zbuf[i]) zbuf[i] = q.z();
+    hit[i] = 1;
+  }
+  size_t on = 0, all = 0;
+  for (size_t i = 0; i < hit.size(); ++i) {
+    if (!hit[i]) continue;
+    ++all;
+    on += small.data[i] > 0 ? 1 : 0;
+  }
+  return all ? static_cast<double>(on) / static_cast<double>(all) : 0.0;
+}
+
+// Fraction of `source` points within `d` of `target` after `t`.
+double fraction_within(const std::vector<Eigen::Vector3d>& source, const std::vector<Eigen::Vector3d>& target, const RigidTransform& t, double d) {
+  const KdTree tree(target);
+  size_t in = 0;
+  for (const Eigen::Vector3d& p : source) {
+    size_t idx;
+    double d2;
+    in += tree.nearest_within(t.apply(p), d * d, &idx, &d2) ? 1 : 0;
+  }
+  return source.empty() ? 0.0 : static_cast<double>(in) / static_cast<double>(source.size());
+}
+
+}  // namespace
+
+std::vector<uint8_t> anchor_colored(const std::vector<Rgb8>& observed_rgb, const std::vector<Rgb8>& cloud_rgb, double min_bin_fraction) {
+  // Histograms smoothed over the 27-bin neighbourhood (lighting differs
+  // between the photo and the imagined image), as fractions of each set.
+  const auto smoothed = [](const std::vector<Rgb8>& colors) {
+    std::vector<double> h(4096, 0.0), out(4096, 0.0);
+    for (const Rgb8& c : colors) h[static_cast<size_t>(bin_of(c))] += 1.0;
+    const double n = std::max<double>(1.0, static_cast<double>(colors.size()));
+    for (int r = 0; r < 16; ++r)
+      for (int g = 0; g < 16; ++g)
+        for (int b = 0; b < 16; ++b) {
+          double sum = 0.0;
+          for (int dr = -1; dr <= 1; ++dr)
+            for (int dg = -1; dg <= 1; ++dg)
+              for (int db = -1; db <= 1; ++db) {
+                const int R = r + dr, G = g + dg, B = b + db;
+                if (R >= 0 && G >= 0 && B >= 0 && R < 16 && G < 16 && B < 16) sum += h[static_cast<size_t>(R * 256 + G * 16 + B)];
+              }
+          out[static_cast<size_t>(r * 256 + g * 16 + b)] = sum / n;
+        }
+    return out;
+  };
+  const std::vector<double> ho = smoothed(observed_rgb), hc = smoothed(cloud_rgb);
+  // A colour is the anchor's when the anchor shows it at least as often as
+  // the foreground does: a colour the anchor has only a little of (white
+  // keys on a red phone) but the foreground has a lot of (the white
+  // handset) belongs to the action object.
+  std::vector<uint8_t> out(cloud_rgb.size());
+  for (size_t i = 0; i < cloud_rgb.size(); ++i) {
+    const size_t b = static_cast<size_t>(bin_of(cloud_rgb[i]));
+    out[i] = ho[b] >= min_bin_fraction && ho[b] >= hc[b] ? 1 : 0;
+  }
+  return out;
+}
+
+Result<AnchorPoseEstimate> estimate_anchor_pose(const std::vector<Eigen::Vector3d>& observed, const std::vector<Rgb8>& observed_rgb,
+                                                const PointCloud& centred_cloud, double release_scale, const cv::Mat& anchor_mask,
+                                                const Intrinsics& k, const AnchorPoseOptions& options) {
+  AnchorPoseEstimate est;
+  est.release_scale = release_scale;
+  est.anchor_part = anchor_colored(observed_rgb, centred_cloud.colors, options.min_bin_fraction);
+  std::vector<Eigen::Vector3d> part;
+  std::vector<Rgb8> part_rgb;
+  for (size_t i = 0; i < centred_cloud.size(); ++i) {
+    if (est.anchor_part[i]) {
+      part.push_back(centred_cloud.points[i]);
+      part_rgb.push_back(centred_cloud.colors[i]);
+    }
+  }
+  est.used_color_part = static_cast<double>(part.size()) >= options.min_part_fraction * static_cast<double>(centred_cloud.size()) && part.size() >= 100;
+  if (!est.used_color_part) {
+    part = centred_cloud.points;
+    part_rgb = centred_cloud.colors;
+    std::fill(est.anchor_part.begin(), est.anchor_part.end(), 1);
+  }
+  est.anchor_part_points = part.size();
+
+  // The best pose so far seeds the next scale's registration (moved so that
+  // the observed anchor's centroid lands where the rescaled model puts it),
+  // so that a coarser search at one scale cannot lose a pose found at another.
+  const Eigen::Vector3d obs_centroid = compute_centroid(observed);
+  bool have_best = false;
+  RigidTransform best_pose;
+  double best_pose_scale = 0.0, best_pose_f = -1.0;
+  const auto run = [&](double scale, bool fast) -> Result<RegistrationResult> {
+    std::vector<Eigen::Vector3d> scaled(part.size());
+    for (size_t i = 0; i < part.size(); ++i) scaled[i] = part[i] * scale;
+    RegistrationOptions ro;
+    if (have_best) {
+      const Eigen::Vector3d lands = best_pose.apply(obs_centroid) * (scale / best_pose_scale);
+      ro.initial_guesses.push_back(RigidTransform{best_pose.R, lands - best_pose.R * obs_centroid});
+    }
+    ro.inlier_distance = options.inlier_distance;
+    ro.threads = options.threads;
+    ro.min_fitness = 0.0;
+    ro.source_colors = &observed_rgb;
+    ro.target_colors = &part_rgb;
+    ro.color_tolerance = options.color_tolerance;
+    // Off the real-time path: a finer grid and more survivors than the
+    // defaults, which are sized for the 100 ms registration budget.
+    ro.grid_cells = 64;
+    ro.keep_hypotheses = 12;
+    ro.refine_hypotheses = 4;
+    ro.fine_points = 4000;
+    if (fast) {
+      ro.rotation_grid = 64;
+      ro.fine_points = 1500;
+      ro.fine_iterations = 10;
+    }
+    return register_clouds(observed, scaled, ro);
+  };
+  const auto evaluate = [&](double scale, bool fast, RegistrationResult* fit) -> Score {
+    Score s;
+    Result<RegistrationResult> r = run(scale, fast);
+    if (!r.is_ok()) return s;
+    *fit = r.value();
+    std::vector<Eigen::Vector3d> scaled(part.size());
+    for (size_t i = 0; i < part.size(); ++i) scaled[i] = part[i] * scale;
+    // Recall below the registration threshold: a slightly wrong scale still
+    // fits most points within the threshold, fewer within 3/4 of it.
+    s.recall = fraction_within(observed, scaled, r.value().transform, options.recall_fraction * options.inlier_distance);
+    s.precision = silhouette_precision(scaled, r.value().transform.inverse(), anchor_mask, k);
+    s.f = s.precision + s.recall > 0.0 ? 2.0 * s.precision * s.recall / (s.precision + s.recall) : 0.0;
+    if (s.f > best_pose_f) {
+      best_pose_f = s.f;
+      best_pose = r.value().transform;
+      best_pose_scale = scale;
+      have_best = true;
+    }
+    return s;
+  };
+
+  double best_scale = release_scale;
+  RegistrationResult fit;
+  Score best;
+  if (options.search_scale) {
+    // Coarse: every other quarter-octave step with fast settings.
+    int best_k = 0;
+    double best_f = -1.0;
+    for (int kk = -8; kk <= 8; kk += 2) {
+      const double scale = release_scale * std::pow(2.0, kk / 4.0);
+      RegistrationResult f;
+      const Score sc = evaluate(scale, true, &f);
+      est.sweep.emplace_back(scale, sc.f);
+      if (sc.f > best_f) {
+        best_f = sc.f;
+        best_k = kk;
+      }
+    }
+    // Fine: the best step and its neighbours with full settings, each seeded
+    // with the best pose found so far; the best F wins.
+    best.f = -1.0;
+    for (int kk : {best_k, best_k - 1, best_k + 1, best_k}) {
+      const double scale = release_scale * std::pow(2.0, kk / 4.0);
+      RegistrationResult f;
+      const Score sc = evaluate(scale, false, &f);
+      est.sweep.emplace_back(scale, sc.f);
+      if (sc.f > best.f) {
+        best = sc;
+        best_scale = scale;
+        fit = f;
+      }
+    }
+  } else {
+    best = evaluate(best_scale, false, &fit);
+  }
+  const Score& s = best;
+  if (!fit.transform.R.allFinite() || s.recall < options.min_fitness) {
+    char buf[200];
+    std::snprintf(buf, sizeof buf, "anchor pose: no pose fits: best scale %.4g gives inlier fraction %.3f (< %.2f) within %.3g m", best_scale,
+                  s.recall, options.min_fitness, options.inlier_distance);
+    return Status::error(buf);
+  }
+  est.scale = best_scale;
+  est.fit = fit;
+  est.pose = fit.transform.inverse();
+  est.f_score = s.f;
+  est.precision = s.precision;
+  est.recall = s.recall;
+  return est;
+}
+
+}  // namespace i2a::goal

@@ -1,0 +1,408 @@
+#include "goal/goal_stage.h"
+
+#include <Eigen/LU>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <memory>
+
+#include <opencv2/imgproc.hpp>
+
+#include "goal/anchor_pose_estimation.h"
+#include "goal/kd_tree.h"
+#include "goal/object_proposals.h"
+#include "goal/pixel_components.h"
+#include "goal/reconstruction_scale.h"
+#include "goal/scene_points.h"
+
+namespace i2a::goal {
+
+RegistrationSummary RegistrationSummary::from(const RegistrationResult& r) {
+  RegistrationSummary s;
+  s.ran = true;
+  s.fitness = r.fitness;
+  s.rmse = r.rmse;
+  s.overlap = r.overlap;
+  s.runner_up_fitness = r.runner_up_fitness;
+  s.runner_up_angle_deg = r.runner_up_angle * 180.0 / M_PI;
+  s.hypotheses = r.hypotheses;
+  s.color_agreement = r.color_agreement;
+  return s;
+}
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+
+// Everything both the full stage and the bare assembly need.
+struct Prepared {
+  ScenePoints scene;
+  std::vector<size_t> anchor_pixels;        // mask and valid depth
+  std::vector<size_t> anchor_clean_pixels;  // eroded, no far plane, largest component
+  PointCloud centred;                       // reconstruction centred on its box centre, unscaled
+};
+
+PointCloud scaled_model(const PointCloud& centred, double scale) {
+  PointCloud m;
+  m.colors = centred.colors;
+  m.points.resize(centred.size());
+  for (size_t i = 0; i < centred.size(); ++i) m.points[i] = centred.points[i] * scale;
+  return m;
+}
+
+Status validate(const GoalInputs& in) {
+  if (in.rgb_bgr.empty() || in.depth.empty()) return Status::error("goal: empty RGB or depth image");
+  if (in.rgb_bgr.size() != in.depth.size()) {
+    return Status::error("goal: RGB is " + std::to_string(in.rgb_bgr.cols) + "x" + std::to_string(in.rgb_bgr.rows) + " but depth is " +
+                         std::to_string(in.depth.cols) + "x" + std::to_string(in.depth.rows));
+  }
+  if (in.size < 8 || in.size > 4096) return Status::error("goal: policy image size " + std::to_string(in.size) + " outside [8, 4096]");
+  if (!(in.scale2 > 0.0) || !std::isfinite(in.scale2)) return Status::error("goal: scale2 must be a positive finite number");
+  const auto check_mask = [&](const MaskImage& m, const char* what) -> Status {
+    if (m.mask.empty() || m.mask.cols != in.depth.cols || m.mask.rows != in.depth.rows || m.mask.type() != CV_8UC1) {
+      return Status::error(std::string("goal: ") + what + " is not a CV_8UC1 mask of the image's size");
+    }
+    return Status::ok();
+  };
+  I2A_RETURN_IF_ERROR(check_mask(in.anchor_mask, "anchor mask"));
+  if (in.action_mask) I2A_RETURN_IF_ERROR(check_mask(*in.action_mask, "action mask"));
+  I2A_RETURN_IF_ERROR(check_registrable(in.object_cloud.points, "object cloud"));
+  if (!in.object_cloud.has_colors()) return Status::error("goal: object cloud has no colours (red, green, blue); the goal image needs them");
+  if (in.anchor_pose) {
+    const Eigen::Matrix3d r = in.anchor_pose->R;
+    if (!in.anchor_pose->t.allFinite() || !r.allFinite() || (r.transpose() * r - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff() > 1e-4 ||
+        std::abs(r.determinant() - 1.0) > 1e-4) {
+      return Status::error("goal: anchor pose is not a rigid transform");
+    }
+  }
+  return Status::ok();
+}
+
+Result<Prepared> prepare(const GoalInputs& in, const GoalOptions& options, GoalResult* out) {
+  I2A_RETURN_IF_ERROR(validate(in));
+  Result<ScenePoints> scene = make_scene_points(in.rgb_bgr, in.depth, in.intrinsics, in.camera_to_world, in.far_plane);
+  if (!scene.is_ok()) return scene.status();
+  Prepared p;
+  p.scene = std::move(scene.value());
+  const ScenePoints& s = p.scene;
+  for (size_t i = 0; i < s.valid.size(); ++i) {
+    if (in.anchor_mask.mask.data[i] && s.valid[i]) p.anchor_pixels.push_back(i);
+  }
+  out->anchor_pixels = in.anchor_mask.count;
+  out->anchor_points = p.anchor_pixels.size();
+  if (p.anchor_pixels.size() < 10) {
+    return Status::error("goal: the anchor mask covers " + std::to_string(p.anchor_pixels.size()) + " pixels with depth, need at least 10");
+  }
+  // Cleaning: mask-boundary pixels mix the object with what is behind it
+  // (on thin parts, the floor 0.75 m below), which inflates the box the
+  // release's scale rule measures.
+  if (options.clean_anchor) {
+    cv::Mat eroded;
+    cv::erode(in.anchor_mask.mask, eroded, cv::getStructuringElement(cv::MORPH_RECT, cv::Size(3, 3)));
+    std::vector<uint8_t> sel(s.valid.size(), 0);
+    for (size_t i = 0; i < sel.size(); ++i) sel[i] = eroded.data[i] && s.valid[i] && !s.far[i];
+    std::vector<std::vector<size_t>> comps = pixel_components(s, sel, 0.01);
+    size_t best = 0;
+    for (size_t k = 1; k < comps.size(); ++k) {
+      if (comps[k].size() > comps[best].size()) best = k;
+    }
+    if (!comps.empty() && comps[best].size() >= 10) p.anchor_clean_pixels = comps[best];
+  }
+  if (p.anchor_clean_pixels.empty()) p.anchor_clean_pixels = p.anchor_pixels;
+  out->anchor_points_clean = p.anchor_clean_pixels.size();
+
+  std::vector<Eigen::Vector3d> raw, clean;
+  for (size_t i : p.anchor_pixels) raw.push_back(s.cam[i]);
+  for (size_t i : p.anchor_clean_pixels) clean.push_back(s.cam[i]);
+  out->scale_raw_anchor = release_scale(raw, in.object_cloud.points, in.scale2);
+  out->scale = release_scale(clean, in.object_cloud.points, in.scale2);
+  out->anchor_obb_extent = oriented_box_extent(clean);
+  const Aabb box = compute_aabb(in.object_cloud.points);
+  out->cloud_aabb_extent = box.extent();
+  if (!(out->scale > 0.0) || !std::isfinite(out->scale)) return Status::error("goal: the bounding-box scale rule gave a non-positive scale");
+  p.centred.colors = in.object_cloud.colors;
+  p.centred.points.resize(in.object_cloud.size());
+  const Eigen::Vector3d c = box.center();
+  for (size_t i = 0; i < in.object_cloud.size(); ++i) p.centred.points[i] = in.object_cloud.points[i] - c;
+  out->scale_rule = out->scale;
+  return p;
+}
+
+Status assemble(const Prepared& p, const PointCloud& model, const GoalInputs& in, const RigidTransform& pose, const cv::Mat& action_mask,
+                const GoalOptions& options, GoalResult* out) {
+  const ScenePoints& s = p.scene;
+  cv::Mat removed;
+  cv::bitwise_or(in.anchor_mask.mask, action_mask.empty() ? cv::Mat::zeros(in.anchor_mask.mask.size(), CV_8UC1) : action_mask, removed);
+  if (options.background_margin > 0) {
+    const int m = options.background_margin;
+    cv::dilate(removed, removed, cv::getStructuringElement(cv::MORPH_RECT, cv::Size(2 * m + 1, 2 * m + 1)));
+  }
+  // Camera-frame points (for projection), world points (stored), colours.
+  std::vector<Eigen::Vector3d> cam, world;
+  std::vector<Rgb8> colors;
+  const size_t n_bg_max = s.valid.size();
+  cam.reserve(n_bg_max + model.size());
+  world.reserve(n_bg_max + model.size());
+  colors.reserve(n_bg_max + model.size());
+  for (size_t i = 0; i < s.valid.size(); ++i) {
+    if (!s.valid[i] || removed.data[i]) continue;
+    cam.push_back(s.cam[i]);
+    world.push_back(s.world[i]);
+    colors.push_back(s.rgb[i]);
+  }
+  out->background_points = cam.size();
+  for (size_t i = 0; i < model.size(); ++i) {
+    const Eigen::Vector3d q = pose.apply(model.points[i]);
+    cam.push_back(q);
+    world.push_back(in.camera_to_world.apply(q));
+    colors.push_back(model.colors[i]);
+  }
+  out->object_points = model.size();
+  // The policy camera: the same camera at the policy's resolution.
+  Intrinsics k = in.intrinsics;
+  const double sx = static_cast<double>(in.size) / s.width, sy = static_cast<double>(in.size) / s.height;
+  k.fx *= sx;
+  k.cx *= sx;
+  k.fy *= sy;
+  k.cy *= sy;
+  out->goal_image = render_point_image(cam, world, colors, k, in.size, in.size, options.depth_test);
+  out->goal_cloud.points = std::move(world);
+  out->goal_cloud.colors = std::move(colors);
+  return Status::ok();
+}
+
+}  // namespace
+
+Status assemble_goal(const GoalInputs& in, const RigidTransform& anchor_pose, const cv::Mat& action_mask, const GoalOptions& options,
+                     GoalResult* result) {
+  Result<Prepared> p = prepare(in, options, result);
+  if (!p.is_ok()) return p.status();
+  return assemble(p.value(), scaled_model(p.value().centred, result->scale), in, anchor_pose, action_mask, options, result);
+}
+
+Result<GoalResult> run_goal_stage(const GoalInputs& in, const GoalOptions& options) {
+  const auto t0 = Clock::now();
+  GoalResult out;
+  Result<Prepared> prepared = prepare(in, options, &out);
+  if (!prepared.is_ok()) return prepared.status();
+  const Prepared& p = prepared.value();
+  const ScenePoints& s = p.scene;
+
+  // Anchor pose (and scale): given, or estimated (anchor_pose_estimation.h).
+  out.anchor_pose_given = in.anchor_pose.has_value();
+  std::vector<uint8_t> anchor_part(p.centred.size(), 0);
+  bool color_part = false;
+  if (in.anchor_pose) {
+    out.anchor_pose = *in.anchor_pose;
+    // The anchor part by colour, for the T_obj target (as when estimating).
+    std::vector<Rgb8> obs_rgb;
+    for (size_t i : p.anchor_clean_pixels) obs_rgb.push_back(s.rgb[i]);
+    anchor_part = anchor_colored(obs_rgb, p.centred.colors, 0.002);
+    size_t n = 0;
+    for (uint8_t a : anchor_part) n += a;
+    color_part = options.use_color && static_cast<double>(n) >= 0.15 * static_cast<double>(p.centred.size()) && n + 10 < p.centred.size();
+  } else {
+    std::vector<Eigen::Vector3d> obs;
+    std::vector<Rgb8> obs_rgb;
+    for (size_t k : stride_subsample(p.anchor_clean_pixels.size(), options.max_anchor_points)) {
+      const size_t i = p.anchor_clean_pixels[k];
+      obs.push_back(s.cam[i]);
+      obs_rgb.push_back(s.rgb[i]);
+    }
+    AnchorPoseOptions ao;
+    ao.inlier_distance = options.anchor_inlier;
+    ao.color_tolerance = options.color_tolerance;
+    ao.threads = options.threads;
+    ao.search_scale = options.search_scale;
+    Result<AnchorPoseEstimate> est = estimate_anchor_pose(obs, obs_rgb, p.centred, out.scale, in.anchor_mask.mask, in.intrinsics, ao);
+    if (!est.is_ok()) return Status::error("goal: anchor pose estimation failed: " + est.status().message());
+    out.anchor_pose = est.value().pose;
+    out.anchor_fit = RegistrationSummary::from(est.value().fit);
+    out.scale = est.value().scale;
+    out.scale_searched = options.search_scale;
+    out.scale_sweep = est.value().sweep;
+    out.anchor_silhouette_precision = est.value().precision;
+    out.anchor_part_points = est.value().anchor_part_points;
+    color_part = est.value().used_color_part;
+    anchor_part = est.value().anchor_part;
+  }
+  const PointCloud model = scaled_model(p.centred, out.scale);
+
+  // T_obj target: the posed foreground in the world frame, minus what the
+  // observed anchor explains (the anchor's visible surface), so that the
+  // action object cannot be matched onto the anchor.
+  std::vector<Eigen::Vector3d> anchor_world;
+  for (size_t i : p.anchor_pixels) anchor_world.push_back(s.world[i]);
+  const KdTree anchor_tree(anchor_world);
+  std::vector<Eigen::Vector3d> target;
+  std::vector<Rgb8> target_rgb;
+  const double excl2 = options.anchor_exclusion * options.anchor_exclusion;
+  for (size_t i = 0; i < model.size(); ++i) {
+    // With a colour-separated anchor part, that part is what is left out
+    // (an action object resting on the anchor is within any distance
+    // margin of it); otherwise, what lies on the observed anchor surface.
+    const Eigen::Vector3d w = in.camera_to_world.apply(out.anchor_pose.apply(model.points[i]));
+    bool keep;
+    if (color_part) {
+      keep = !anchor_part[i];
+    } else {
+      size_t idx;
+      double d2;
+      anchor_tree.nearest(w, &idx, &d2);
+      keep = d2 > excl2;
+    }
+    if (keep) {
+      target.push_back(w);
+      target_rgb.push_back(model.colors[i]);
+    }
+  }
+  if (target.size() < 10) return Status::error("goal: the posed foreground has no points away from the anchor; it cannot hold the action object");
+
+  RegistrationOptions ro;
+  ro.inlier_distance = options.object_inlier;
+  ro.threads = options.threads;
+  // Once per episode, before execution: more thorough than the defaults.
+  ro.grid_cells = 64;
+  ro.keep_hypotheses = 12;
+  ro.refine_hypotheses = 4;
+  ro.fine_points = 4000;
+  const auto world_points = [&s](const std::vector<size_t>& pixels) {
+    std::vector<Eigen::Vector3d> pts;
+    pts.reserve(pixels.size());
+    for (size_t i : pixels) pts.push_back(s.world[i]);
+    return pts;
+  };
+  const auto pixel_colors = [&s](const std::vector<size_t>& pixels) {
+    std::vector<Rgb8> c;
+    c.reserve(pixels.size());
+    for (size_t i : pixels) c.push_back(s.rgb[i]);
+    return c;
+  };
+  std::vector<Rgb8> source_rgb;
+  const auto with_colors = [&](const std::vector<size_t>& pixels) {
+    RegistrationOptions o = ro;
+    if (options.use_color) {
+      source_rgb = pixel_colors(pixels);
+      o.source_colors = &source_rgb;
+      o.target_colors = &target_rgb;
+      o.color_tolerance = options.color_tolerance;
+    }
+    return o;
+  };
+  std::vector<Eigen::Vector3d> action_points;
+  RegistrationResult t_fit;
+  out.action_mask_given = in.action_mask.has_value();
+  if (in.action_mask) {
+    std::vector<size_t> pixels;
+    for (size_t i = 0; i < s.valid.size(); ++i) {
+      if (in.action_mask->mask.data[i] && s.valid[i]) pixels.push_back(i);
+    }
+    out.action_pixels = in.action_mask->count;
+    if (pixels.size() < 10) return Status::error("goal: the action mask covers " + std::to_string(pixels.size()) + " pixels with depth, need at least 10");
+    action_points = world_points(pixels);
+    Result<RegistrationResult> r = register_clouds(action_points, target, with_colors(pixels));
+    if (!r.is_ok()) return Status::error("goal: T_obj registration failed: " + r.status().message());
+    t_fit = r.value();
+    out.action_mask = in.action_mask->mask.clone();
+  } else {
+    PlaneFitOptions po;
+    po.seed = options.seed;
+    std::vector<uint8_t> exclude(s.valid.size(), 0);
+    for (size_t i : p.anchor_pixels) exclude[i] = 1;
+    Result<PlaneFit> plane = fit_support_plane(s, &exclude, po);
+    if (!plane.is_ok()) return Status::error("goal: no action mask given and " + plane.status().message());
+    out.table = plane.value();
+    const ProposalResult props = propose_objects(s, plane.value().plane, in.anchor_mask.mask, ProposalOptions{});
+    if (props.candidates.empty()) {
+      return Status::error("goal: no action mask given and no object found on the table besides the anchor and the robot; pass --action-mask");
+    }
+    // Each proposal is tried as it is and, when it holds more than one
+    // object (a knife on its board, a roll on its holder), as its part whose
+    // colours the imagined action object shows at least as often as the
+    // proposal does (anchor_colored() with the roles swapped).
+    std::vector<ObjectProposal> tries;
+    for (size_t c = 0; c < props.candidates.size() && c < options.max_candidates; ++c) {
+      const ObjectProposal& prop = props.candidates[c];
+      tries.push_back(prop);
+      const std::vector<Rgb8> prop_rgb = pixel_colors(prop.pixels);
+      const std::vector<uint8_t> alike = anchor_colored(target_rgb, prop_rgb, 0.002);
+      std::vector<uint8_t> sel(s.valid.size(), 0);
+      size_t n_alike = 0;
+      for (size_t k = 0; k < prop.pixels.size(); ++k) {
+        sel[prop.pixels[k]] = alike[k];
+        n_alike += alike[k];
+      }
+      if (n_alike == prop.pixels.size() || n_alike < 10) continue;
+      std::vector<std::vector<size_t>> parts = pixel_components(s, sel, 0.01);
+      size_t best = 0;
+      for (size_t k = 1; k < parts.size(); ++k) {
+        if (parts[k].size() > parts[best].size()) best = k;
+      }
+      const ProposalOptions popt;
+      const size_t min_pixels = static_cast<size_t>(std::max(10.0, popt.min_pixels_at_256 * static_cast<double>(s.width) * s.height / (256.0 * 256.0)));
+      if (parts.empty() || parts[best].size() < min_pixels) continue;
+      ObjectProposal sub;
+      sub.pixels = parts[best];
+      Eigen::Vector3d centroid = Eigen::Vector3d::Zero();
+      for (size_t i : sub.pixels) {
+        centroid += s.world[i];
+        sub.height = std::max(sub.height, plane.value().plane.signed_distance(s.world[i]));
+      }
+      sub.centroid = centroid / static_cast<double>(sub.pixels.size());
+      sub.colour_split = true;
+      tries.push_back(std::move(sub));
+    }
+    double best_fit = -1.0;
+    for (size_t c = 0; c < tries.size(); ++c) {
+      const ObjectProposal& prop = tries[c];
+      CandidateSummary cs;
+      cs.colour_split = prop.colour_split;
+      cs.pixels = prop.pixels.size();
+      cs.height = prop.height;
+      cs.centroid = prop.centroid;
+      const std::vector<Eigen::Vector3d> pts = world_points(prop.pixels);
+      Result<RegistrationResult> r = register_clouds(pts, target, with_colors(prop.pixels));
+      if (r.is_ok()) {
+        cs.registered = true;
+        cs.fit = RegistrationSummary::from(r.value());
+        // A fragment fits anywhere (fitness 1) but covers little of the
+        // imagined object: rank by the harmonic mean of fitness and overlap,
+        // weighted by colour agreement.
+        const double f = r.value().fitness, ov = r.value().overlap;
+        const double rank = (f + ov > 0.0 ? 2.0 * f * ov / (f + ov) : 0.0) * r.value().color_agreement;
+        cs.rank = rank;
+        if (rank > best_fit) {
+          best_fit = rank;
+          out.chosen_candidate = static_cast<int>(c);
+          t_fit = r.value();
+          action_points = pts;
+          out.action_pixels = prop.pixels.size();
+          out.action_mask = proposal_mask(s, prop);
+        }
+      } else {
+        cs.error = r.status().message();
+      }
+      out.candidates.push_back(cs);
+    }
+    if (out.chosen_candidate < 0) {
+      return Status::error("goal: no action-object candidate fits the imagined foreground (" + std::to_string(out.candidates.size()) +
+                           " tried: " + out.candidates.front().error + "); pass --action-mask");
+    }
+  }
+  out.action_points = action_points.size();
+  out.t_obj_fit = RegistrationSummary::from(t_fit);
+  out.t_obj_origin = t_fit.transform;
+  out.initial_centroid = compute_centroid(action_points);
+  out.t_obj = to_centroid_convention(t_fit.transform, out.initial_centroid);
+
+  const auto ta = Clock::now();
+  I2A_RETURN_IF_ERROR(assemble(p, model, in, out.anchor_pose, out.action_mask, options, &out));
+  out.seconds_assembly = seconds_since(ta);
+  out.seconds_total = seconds_since(t0);
+  return out;
+}
+
+}  // namespace i2a::goal

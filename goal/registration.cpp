@@ -1,0 +1,381 @@
+#include "goal/registration.h"
+
+#include <Eigen/LU>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <memory>
+#include <numeric>
+#include <thread>
+
+#include <Eigen/Eigenvalues>
+
+#include "goal/kd_tree.h"
+#include "goal/nearest_grid.h"
+#include "goal/parallel_for.h"
+#include "goal/point_cloud.h"
+#include "goal/target_normals.h"
+#include "goal/trimmed_icp.h"
+
+namespace i2a::goal {
+
+const std::vector<Eigen::Matrix3d>& axis_permutation_rotations() {
+  static const std::vector<Eigen::Matrix3d> kRotations = [] {
+    std::vector<Eigen::Matrix3d> out;
+    const int perms[6][3] = {{0, 1, 2}, {0, 2, 1}, {1, 0, 2}, {1, 2, 0}, {2, 0, 1}, {2, 1, 0}};
+    for (const auto& p : perms) {
+      for (int s = 0; s < 8; ++s) {
+        Eigen::Matrix3d m = Eigen::Matrix3d::Zero();
+        for (int r = 0; r < 3; ++r) m(r, p[r]) = (s >> r & 1) ? -1.0 : 1.0;
+        if (m.determinant() > 0.0) out.push_back(m);
+      }
+    }
+    return out;
+  }();
+  return kRotations;
+}
+
+std::vector<Eigen::Matrix3d> so3_grid(int n) {
+  std::vector<Eigen::Matrix3d> out;
+  if (n <= 0) return out;
+  const double phi = std::sqrt(2.0), psi = 1.533751168755204288118041;
+  out.reserve(static_cast<size_t>(n));
+  for (int i = 0; i < n; ++i) {
+    const double s = i + 0.5;
+    const double t = s / n;
+    const double r = std::sqrt(t), rr = std::sqrt(1.0 - t);
+    const double alpha = 2.0 * M_PI * s / phi, beta = 2.0 * M_PI * s / psi;
+    const Eigen::Quaterniond q(rr * std::cos(beta), r * std::sin(alpha), r * std::cos(alpha), rr * std::sin(beta));
+    out.push_back(q.normalized().toRotationMatrix());
+  }
+  return out;
+}
+
+PrincipalAxes principal_axes(const std::vector<Eigen::Vector3d>& points, const std::vector<size_t>* subset) {
+  PrincipalAxes pa;
+  const size_t n = subset ? subset->size() : points.size();
+  if (n == 0) return pa;
+  Eigen::Vector3d c = Eigen::Vector3d::Zero();
+  for (size_t i = 0; i < n; ++i) c += points[subset ? (*subset)[i] : i];
+  c /= static_cast<double>(n);
+  Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
+  for (size_t i = 0; i < n; ++i) {
+    const Eigen::Vector3d d = points[subset ? (*subset)[i] : i] - c;
+    cov += d * d.transpose();
+  }
+  cov /= static_cast<double>(n);
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(cov);
+  // Eigen sorts ascending; flip to descending and make the frame right-handed.
+  pa.centroid = c;
+  for (int k = 0; k < 3; ++k) {
+    pa.axes.col(k) = es.eigenvectors().col(2 - k);
+    pa.variances(k) = es.eigenvalues()(2 - k);
+  }
+  // Sign convention: largest component positive, so the same cloud always
+  // yields the same axes.
+  for (int k = 0; k < 2; ++k) {
+    Eigen::Index arg;
+    pa.axes.col(k).cwiseAbs().maxCoeff(&arg);
+    if (pa.axes(arg, k) < 0.0) pa.axes.col(k) *= -1.0;
+  }
+  pa.axes.col(2) = pa.axes.col(0).cross(pa.axes.col(1));
+  return pa;
+}
+
+Status check_registrable(const std::vector<Eigen::Vector3d>& points, const std::string& what) {
+  if (points.size() < 10) return Status::error(what + ": " + std::to_string(points.size()) + " points, need at least 10");
+  const PrincipalAxes pa = principal_axes(points);
+  if (!(pa.variances(0) > 0.0) || !std::isfinite(pa.variances(0))) return Status::error(what + ": all points coincide (degenerate cloud)");
+  if (pa.variances(1) < 1e-8 * pa.variances(0)) {
+    return Status::error(what + ": points lie on a line (degenerate cloud); the rotation about it is undetermined");
+  }
+  return Status::ok();
+}
+
+std::vector<size_t> dense_subset(const std::vector<Eigen::Vector3d>& points, const std::vector<size_t>& subset, int k, double factor) {
+  std::vector<Eigen::Vector3d> pts(subset.size());
+  for (size_t i = 0; i < subset.size(); ++i) pts[i] = points[subset[i]];
+  if (pts.size() <= static_cast<size_t>(k) + 1) return subset;
+  const KdTree tree(pts);
+  std::vector<double> kth(pts.size());
+  for (size_t i = 0; i < pts.size(); ++i) kth[i] = tree.kth_distance(pts[i], static_cast<size_t>(k) + 1);
+  std::vector<double> sorted = kth;
+  std::nth_element(sorted.begin(), sorted.begin() + static_cast<std::ptrdiff_t>(sorted.size() / 2), sorted.end());
+  const double limit = factor * sorted[sorted.size() / 2];
+  std::vector<size_t> out;
+  for (size_t i = 0; i < pts.size(); ++i) {
+    if (kth[i] <= limit) out.push_back(subset[i]);
+  }
+  return out.size() >= 10 ? out : subset;
+}
+
+namespace {
+
+struct Metrics {
+  double fitness = 0.0, rmse = 0.0;
+  double color_agreement = 1.0;  // fraction of inliers whose colours match (1 without colours)
+  double rank = 0.0;             // what candidates are ranked by
+};
+
+struct ColorCheck {
+  const std::vector<Rgb8>* source = nullptr;
+  const std::vector<Rgb8>* target = nullptr;
+  double tolerance2 = 0.0;
+  bool active() const { return source != nullptr && target != nullptr; }
+  bool agree(size_t s, size_t t) const {
+    const Rgb8& a = (*source)[s];
+    const Rgb8& b = (*target)[t];
+    const double d0 = a[0] - b[0], d1 = a[1] - b[1], d2 = a[2] - b[2];
+    return d0 * d0 + d1 * d1 + d2 * d2 <= tolerance2;
+  }
+};
+
+// Fitness and inlier RMSE; with colours, also the fraction of inliers whose
+// colours agree, and the rank becomes the fraction of points that are both
+// near and alike. Serial reduction in index order.
+Metrics score(const std::vector<Eigen::Vector3d>& source, const std::vector<size_t>* subset, const NearestSearch& tree,
+              const RigidTransform& t, double inlier, int threads, const ColorCheck& colors = {}) {
+  std::vector<size_t> idx;
+  std::vector<double> d2;
+  nearest_all(tree, source, subset, t.R, t.t, threads, &idx, &d2, inlier);
+  const double in2 = inlier * inlier;
+  size_t count = 0, alike = 0;
+  double sum = 0.0;
+  for (size_t i = 0; i < d2.size(); ++i) {
+    if (d2[i] <= in2) {
+      ++count;
+      sum += d2[i];
+      if (colors.active() && colors.agree(subset ? (*subset)[i] : i, idx[i])) ++alike;
+    }
+  }
+  Metrics m;
+  const double n = static_cast<double>(std::max<size_t>(d2.size(), 1));
+  m.fitness = static_cast<double>(count) / n;
+  m.rmse = count ? std::sqrt(sum / static_cast<double>(count)) : 0.0;
+  if (colors.active()) {
+    m.color_agreement = count ? static_cast<double>(alike) / static_cast<double>(count) : 0.0;
+    m.rank = static_cast<double>(alike) / n;
+  } else {
+    m.rank = m.fitness;
+  }
+  return m;
+}
+
+struct Candidate {
+  int id = 0;
+  RigidTransform t;
+  Metrics m;
+};
+
+// Keeps, best first, up to `keep` candidates that differ from every kept one
+// by more than `angle` radians or `distance` in translation: hypotheses that
+// converged to the same pose would otherwise crowd out the alternatives a
+// near-symmetric shape needs (a sorted list in, a sorted list out).
+// Translations are compared where they matter, at the source's centroid
+// (far from the origin a small turn moves t a lot).
+void keep_distinct(std::vector<Candidate>* cands, size_t keep, double angle, double distance, const Eigen::Vector3d& centre) {
+  std::vector<Candidate> out;
+  for (const Candidate& c : *cands) {
+    if (out.size() >= keep) break;
+    bool distinct = true;
+    for (const Candidate& o : out) {
+      if (rotation_angle_between(c.t.R, o.t.R) <= angle && (c.t.apply(centre) - o.t.apply(centre)).norm() <= distance) {
+        distinct = false;
+        break;
+      }
+    }
+    if (distinct) out.push_back(c);
+  }
+  *cands = std::move(out);
+}
+
+bool better(const Candidate& a, const Candidate& b) {
+  if (a.m.rank != b.m.rank) return a.m.rank > b.m.rank;
+  if (a.m.rmse != b.m.rmse) return a.m.rmse < b.m.rmse;
+  return a.id < b.id;
+}
+
+}  // namespace
+
+Result<RegistrationResult> register_clouds(const std::vector<Eigen::Vector3d>& source, const std::vector<Eigen::Vector3d>& target,
+                                           const RegistrationOptions& options) {
+  I2A_RETURN_IF_ERROR(check_registrable(source, "registration source"));
+  I2A_RETURN_IF_ERROR(check_registrable(target, "registration target"));
+  if (!(options.inlier_distance > 0.0)) return Status::error("registration: inlier_distance must be positive");
+  ColorCheck colors;
+  if (options.source_colors != nullptr || options.target_colors != nullptr) {
+    if (options.source_colors == nullptr || options.target_colors == nullptr || options.source_colors->size() != source.size() ||
+        options.target_colors->size() != target.size()) {
+      return Status::error("registration: colours must be given for both clouds, one per point");
+    }
+    colors = ColorCheck{options.source_colors, options.target_colors, options.color_tolerance * options.color_tolerance};
+  }
+  const int threads = std::max(1, options.threads);
+
+  // The exact tree and the coarse grid are independent: build them at once.
+  std::unique_ptr<KdTree> tree_ptr;
+  std::unique_ptr<NearestGrid> grid_ptr;
+  parallel_tasks(2, threads, [&](size_t task) {
+    if (task == 0) tree_ptr = std::make_unique<KdTree>(target);
+    else grid_ptr = std::make_unique<NearestGrid>(target, options.grid_cells);
+  });
+  const KdTree& tree = *tree_ptr;
+  const NearestGrid& grid = *grid_ptr;
+  // Source subsets, all drawn from the points that are not isolated: sparse
+  // clutter (sensor outliers) is dropped before any fitting; dense clutter
+  // is left to the trimming. Final metrics use every source point.
+  const std::vector<size_t> dense = dense_subset(source, stride_subsample(source.size(), options.fine_points), 4, 3.0);
+  const auto pick = [&dense](size_t n) {
+    std::vector<size_t> out;
+    for (size_t i : stride_subsample(dense.size(), n)) out.push_back(dense[i]);
+    return out;
+  };
+  const std::vector<size_t>& fine = dense;
+  const std::vector<size_t> mid = pick(options.mid_points);
+  const std::vector<size_t> coarse = pick(options.coarse_points);
+  const std::vector<size_t> target_sub = stride_subsample(target.size(), options.fine_points);
+  const double grid_inlier = options.inlier_distance + grid.cell_size();
+
+  // Hypotheses (source -> target), centred on outlier-robust centroids.
+  const std::vector<size_t> tgt_dense = dense_subset(target, stride_subsample(target.size(), options.mid_points), 4, 3.0);
+  const PrincipalAxes ps = principal_axes(source, &mid);
+  const PrincipalAxes pt = principal_axes(target, &tgt_dense);
+  // A partial view's centroid is not the whole object's: besides centring,
+  // each rotation is also tried with the source shifted along the target's
+  // principal axes by a quarter of the target's extent there.
+  std::vector<Eigen::Vector3d> shifts{Eigen::Vector3d::Zero()};
+  if (options.shift_hypotheses) {
+    for (int k = 0; k < 3; ++k) {
+      const double half_extent = std::sqrt(3.0 * std::max(pt.variances(k), 0.0));  // uniform-box estimate
+      for (double sgn : {-1.0, 1.0}) shifts.push_back(sgn * 0.5 * half_extent * pt.axes.col(k));
+    }
+  }
+  std::vector<Eigen::Matrix3d> rotations;
+  if (options.try_identity) rotations.push_back(Eigen::Matrix3d::Identity());
+  if (options.try_principal_axes) {
+    for (const Eigen::Matrix3d& g : axis_permutation_rotations()) rotations.push_back(pt.axes * g * ps.axes.transpose());
+  }
+  for (const Eigen::Matrix3d& r : so3_grid(options.rotation_grid)) rotations.push_back(r);
+  std::vector<RigidTransform> hyps;
+  for (const Eigen::Matrix3d& r : rotations) {
+    for (const Eigen::Vector3d& d : shifts) hyps.push_back(RigidTransform{r, pt.centroid + d - r * ps.centroid});
+  }
+  for (const RigidTransform& g : options.initial_guesses) hyps.push_back(g);
+  if (hyps.empty()) return Status::error("registration: no hypotheses enabled");
+
+  // Screening on the coarse grid, parallel over hypotheses: each task writes
+  // only its own slot, so the outcome does not depend on the thread count.
+  IcpOptions search;
+  search.max_iterations = options.screen_iterations;
+  search.min_fraction = options.min_fraction;
+  search.lambda = options.search_lambda;
+  search.stop_rotation = 1e-5;
+  search.stop_translation = 1e-6;
+  search.threads = 1;
+  // Two rounds: a quick look at every hypothesis with few points, then a
+  // longer one for the most promising.
+  std::vector<Candidate> cands(hyps.size());
+  IcpOptions quick = search;
+  quick.max_iterations = std::max(1, options.screen_iterations / 2);
+  const std::vector<size_t> tiny = pick(std::max<size_t>(options.coarse_points / 2, 16));
+  parallel_tasks(hyps.size(), threads, [&](size_t h) {
+    const IcpResult r = trimmed_icp(source, &tiny, grid, hyps[h], quick);
+    cands[h] = {static_cast<int>(h), r.transform, score(source, &tiny, grid, r.transform, grid_inlier, 1, colors)};
+  });
+  std::sort(cands.begin(), cands.end(), better);
+  const double nms_angle = 10.0 * M_PI / 180.0;
+  keep_distinct(&cands, std::max<size_t>(1, options.screen_keep), nms_angle, 2.0 * grid_inlier, ps.centroid);
+  parallel_tasks(cands.size(), threads, [&](size_t h) {
+    const IcpResult r = trimmed_icp(source, &coarse, grid, cands[h].t, search);
+    cands[h].t = r.transform;
+    cands[h].m = score(source, &coarse, grid, r.transform, grid_inlier, 1, colors);
+  });
+  std::sort(cands.begin(), cands.end(), better);
+  keep_distinct(&cands, std::max<size_t>(1, options.keep_hypotheses), nms_angle, 2.0 * grid_inlier, ps.centroid);
+
+  // Survivors converge on the grid, then are ranked exactly.
+  IcpOptions converge = search;
+  converge.max_iterations = options.coarse_iterations;
+  parallel_tasks(cands.size(), threads, [&](size_t k) {
+    const IcpResult r = trimmed_icp(source, &mid, grid, cands[k].t, converge);
+    cands[k].t = r.transform;
+    cands[k].m = score(source, &mid, tree, cands[k].t, options.inlier_distance, 1, colors);
+  });
+  std::sort(cands.begin(), cands.end(), better);
+  keep_distinct(&cands, cands.size(), nms_angle, 2.0 * options.inlier_distance, ps.centroid);
+
+
+  // The best few refine against the exact tree (still searching), then the
+  // winner is polished with the usual trimming; the distance cap keeps far
+  // clutter out of the final Kabsch steps.
+  const size_t refine_n = std::min(cands.size(), std::max<size_t>(1, options.refine_hypotheses));
+  IcpOptions refine = search;
+  refine.max_iterations = options.refine_iterations;
+  refine.search_bound = 10.0 * options.inlier_distance;
+  // Each refinement fills its own normal cache: a shared one would be written
+  // from two threads. A normal is a pure function of its index, so the
+  // caches agree and the results do not depend on the thread count.
+  parallel_tasks(refine_n, threads, [&](size_t k) {
+    TargetNormals normals(tree);
+    IcpOptions mine = refine;
+    if (options.point_to_plane) mine.normals = &normals;
+    const IcpResult r = trimmed_icp(source, &mid, tree, cands[k].t, mine);
+    cands[k].t = r.transform;
+    cands[k].m = score(source, &mid, tree, cands[k].t, options.inlier_distance, 1, colors);
+  });
+  std::sort(cands.begin(), cands.begin() + static_cast<std::ptrdiff_t>(refine_n), better);
+  IcpOptions polish = refine;
+  polish.max_iterations = options.fine_iterations;
+  polish.max_distance = 3.0 * options.inlier_distance;
+  polish.lambda = options.polish_lambda;
+  polish.threads = threads;
+  TargetNormals polish_normals(tree);
+  if (options.point_to_plane) polish.normals = &polish_normals;
+  const IcpResult polished = trimmed_icp(source, &fine, tree, cands[0].t, polish);
+
+  RegistrationResult out;
+  out.transform = polished.transform;
+  out.transform.R = orthonormalize(out.transform.R);
+  out.hypotheses = static_cast<int>(hyps.size());
+  out.chosen_hypothesis = cands[0].id;
+  const Metrics full = score(source, nullptr, tree, out.transform, options.inlier_distance, threads, colors);
+  out.fitness = full.fitness;
+  out.rmse = full.rmse;
+  out.color_agreement = full.color_agreement;
+  for (size_t k = 1; k < cands.size(); ++k) {
+    const double ang = rotation_angle_between(cands[k].t.R, cands[0].t.R);
+    const double dt = (cands[k].t.apply(ps.centroid) - cands[0].t.apply(ps.centroid)).norm();
+    if (ang > 5.0 * M_PI / 180.0 || dt > 5.0 * options.inlier_distance) {
+      out.runner_up_fitness = cands[k].m.rank / std::max(cands[0].m.rank, 1e-12);
+      out.runner_up_angle = ang;
+      break;
+    }
+  }
+  // Overlap: fraction of target points (strided subset) with a point of the
+  // moved source (its fine subset) within twice inlier_distance; the factor
+  // allows for the subset's sparser sampling.
+  {
+    std::vector<Eigen::Vector3d> moved(fine.size());
+    for (size_t i = 0; i < fine.size(); ++i) moved[i] = out.transform.apply(source[fine[i]]);
+    const KdTree src_tree(moved);
+    std::vector<size_t> idx;
+    std::vector<double> d2;
+    nearest_all(src_tree, target, &target_sub, Eigen::Matrix3d::Identity(), Eigen::Vector3d::Zero(), threads, &idx, &d2,
+                2.0 * options.inlier_distance);
+    const double in2 = 4.0 * options.inlier_distance * options.inlier_distance;
+    size_t count = 0;
+    for (double v : d2) count += v <= in2 ? 1 : 0;
+    out.overlap = d2.empty() ? 0.0 : static_cast<double>(count) / static_cast<double>(d2.size());
+  }
+  if (out.fitness < options.min_fitness) {
+    char buf[256];
+    std::snprintf(buf, sizeof buf,
+                  "registration: no hypothesis fits (best of %d: fitness %.3f < %.3f within %.4g, rmse %.4g); the clouds do not overlap enough or differ in scale",
+                  out.hypotheses, out.fitness, options.min_fitness, options.inlier_distance, out.rmse);
+    return Status::error(buf);
+  }
+  return out;
+}
+
+}  // namespace i2a::goal

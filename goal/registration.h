@@ -1,0 +1,114 @@
+// Correspondence-free rigid registration of a source cloud onto a target
+// cloud: the estimator behind T_obj and the anchor pose.
+//
+// 1. Hypotheses: the source's (outlier-robust) centroid is moved onto the
+//    target's, with rotations from (a) the source's principal axes onto the
+//    target's under each of the 24 proper axis permutations/sign flips
+//    (principal axes swap or flip under partial views), (b) a near-uniform
+//    deterministic grid over SO(3) (super-Fibonacci spiral) for shapes whose
+//    axes say little, (c) the identity, and (d) caller-supplied guesses.
+// 2. Every hypothesis gets a few trimmed-ICP iterations on coarse subsets of
+//    both clouds; the best few continue to convergence; the winner is
+//    polished on a finer subset against the full target (trimmed ICP with
+//    Kabsch steps, see trimmed_icp.h).
+// 3. Quality is measured on all source points: fitness = fraction within
+//    inlier_distance of the target, rmse over those, overlap = fraction of
+//    target points within twice inlier_distance of the moved source's fine
+//    subset (the factor allows for the subset's sparser sampling).
+// 4. If the best fitness is below min_fitness the call fails with the best
+//    figures in the message: no hypothesis fits.
+//
+// Deterministic: no randomness; subsets are strided; `threads` only splits
+// nearest-neighbour queries, so results are bit-identical for 1 and 2.
+// Units are the clouds' own (metres for every metric cloud here).
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "common/status.h"
+#include "goal/point_cloud.h"
+#include "goal/rigid_transform.h"
+
+namespace i2a::goal {
+
+struct RegistrationOptions {
+  double inlier_distance = 0.005;  // metres; scoring threshold
+  double min_fitness = 0.3;        // below: failure
+  size_t coarse_points = 200;      // source subset for hypothesis screening
+  size_t mid_points = 600;         // source subset for converging and ranking survivors
+  size_t fine_points = 3000;       // source subset for the final polish
+  int grid_cells = 40;             // coarse nearest-neighbour grid, cells on the long axis
+  int screen_iterations = 6;
+  int coarse_iterations = 30;
+  int refine_iterations = 12;
+  int fine_iterations = 20;
+  size_t screen_keep = 96;         // kept after the quick first look
+  size_t keep_hypotheses = 8;      // continued after screening
+  size_t refine_hypotheses = 2;    // refined against the exact tree (one per thread)
+  double min_fraction = 0.25;      // fractional-ICP lower bound
+  // Fractional-ICP exponents: a high one while searching (keeps nearly all
+  // pairs, which widens the basin of convergence: trimming lets partial
+  // views slide), the usual one for the final polish (drops clutter).
+  double search_lambda = 6.0;
+  double polish_lambda = 3.0;
+  bool try_principal_axes = true;
+  bool try_identity = true;
+  int rotation_grid = 128;         // SO(3) grid size, 0 = none
+  bool shift_hypotheses = true;    // also start shifted along the target's axes
+  bool point_to_plane = true;      // final polish with point-to-plane steps
+  std::vector<RigidTransform> initial_guesses;  // extra hypotheses (source -> target)
+  // Optional colours (one per point of each cloud). When given, hypotheses
+  // are ranked by the fraction of source points that are both within
+  // inlier_distance and within color_tolerance (RGB Euclidean, 0..441) of
+  // their match: geometry alone cannot tell an object from its upside-down
+  // or mirrored twin when its shape is nearly symmetric. ICP steps stay
+  // purely geometric.
+  const std::vector<Rgb8>* source_colors = nullptr;
+  const std::vector<Rgb8>* target_colors = nullptr;
+  double color_tolerance = 80.0;
+  int threads = 1;
+};
+
+struct RegistrationResult {
+  RigidTransform transform;     // source -> target, origin convention
+  double fitness = 0.0;         // fraction of source points within inlier_distance
+  double rmse = 0.0;            // over those inliers, metres
+  double overlap = 0.0;         // fraction of target points within 2 x inlier_distance of the moved source (fine subset)
+  int hypotheses = 0;           // tried
+  int chosen_hypothesis = -1;   // index in the order tried
+  double color_agreement = 1.0; // fraction of inliers whose colours agree (1 when no colours given)
+  double runner_up_fitness = 0.0;      // relative rank score of the best hypothesis ending at a different pose (1 = as good)
+  double runner_up_angle = 0.0;        // its rotation distance from the winner, radians
+};
+
+Result<RegistrationResult> register_clouds(const std::vector<Eigen::Vector3d>& source, const std::vector<Eigen::Vector3d>& target,
+                                           const RegistrationOptions& options);
+
+// Principal axes (columns, descending variance, right-handed) and centroid.
+struct PrincipalAxes {
+  Eigen::Vector3d centroid = Eigen::Vector3d::Zero();
+  Eigen::Matrix3d axes = Eigen::Matrix3d::Identity();
+  Eigen::Vector3d variances = Eigen::Vector3d::Zero();
+};
+PrincipalAxes principal_axes(const std::vector<Eigen::Vector3d>& points, const std::vector<size_t>* subset = nullptr);
+
+// Rejects clouds that cannot be registered: too few points or (nearly) all
+// on a line. `what` names the cloud in the message.
+Status check_registrable(const std::vector<Eigen::Vector3d>& points, const std::string& what);
+
+// The 24 proper rotations that permute and flip coordinate axes.
+const std::vector<Eigen::Matrix3d>& axis_permutation_rotations();
+
+// n rotations spread near-uniformly over SO(3) (Alexa, "Super-Fibonacci
+// spirals", CVPR 2022); deterministic.
+std::vector<Eigen::Matrix3d> so3_grid(int n);
+
+// Indices of points that are not isolated: the distance to the k-th nearest
+// neighbour within the set is at most `factor` times its median. Removes
+// sparse clutter (sensor outliers) before centroids and axes are taken.
+std::vector<size_t> dense_subset(const std::vector<Eigen::Vector3d>& points, const std::vector<size_t>& subset, int k, double factor);
+
+}  // namespace i2a::goal

@@ -1,0 +1,57 @@
+// The kernel function table: one entry per operation, filled once at start-up
+// (init_kernels) with the variant of the selected instruction set.
+//
+// Only scalar reference kernels exist in this version. Per-ISA variants
+// (AVX2, AVX-512, NEON) will sit side by side in each family folder
+// (kernels/gemm/gemm_avx2.cpp, ...) with their own per-file compiler flags and
+// register themselves in dispatch.cpp; I2A_ISA=scalar|avx2|avx512|neon forces
+// one (tests use it to compare variants). A forced ISA that is not built or
+// not supported by the CPU is an error, never a silent fallback.
+//
+// Threading contract: every kernel computes a caller-given sub-range of its
+// output and nothing else, with a per-element sequence of float operations
+// that does not depend on the range; callers split work across threads by
+// output rows/columns, so results are bit-identical for any thread count.
+#pragma once
+
+#include <cstdint>
+
+#include "common/status.h"
+#include "kernels/attention/softmax.h"
+#include "kernels/attention/rotary.h"
+#include "kernels/conv2d/conv2d.h"
+#include "kernels/gemm/gemm.h"
+#include "kernels/norm/layernorm.h"
+#include "kernels/resize/bilinear.h"
+
+namespace i2a::kernels {
+
+enum class Isa : uint8_t { kScalar, kAvx2, kAvx512, kNeon };
+const char* isa_name(Isa isa);
+
+struct KernelTable {
+  Isa isa = Isa::kScalar;
+  GemmFn gemm_f32 = nullptr;         // float accumulation (hot path of the head)
+  GemmFn gemm_f32_acc64 = nullptr;   // double accumulation (backbone convolutions)
+  GemmFn gemm_f32_fma_k256 = nullptr;  // the reference BLAS's order (encoder attention: feeds FPS)
+  Im2colFn im2col = nullptr;
+  AvgPoolFn avgpool = nullptr;
+  LayerNormFn layernorm = nullptr;
+  SoftmaxFn softmax_rows = nullptr;
+  RotaryFn rotary_apply = nullptr;
+  BilinearFn bilinear_resize = nullptr;
+};
+
+// Selects the ISA (from `I2A_ISA` when set, else the best one built and
+// supported) and fills the table. Idempotent; call before any inference
+// (Engine::load does). Not thread-safe against concurrent first calls.
+Status init_kernels();
+// Fills the table for an explicit ISA (tests); error if not available.
+Status init_kernels_for(Isa isa);
+// The table; init_kernels() must have succeeded.
+const KernelTable& kernel_table();
+
+// Parses "scalar", "avx2", "avx512", "neon".
+Result<Isa> parse_isa(const char* name);
+
+}  // namespace i2a::kernels

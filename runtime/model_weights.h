@@ -1,0 +1,133 @@
+// The policy's weights, bound by name (model_format/policy_layout.h) from a
+// validated PolicyFile at prepare time.
+//
+// Convolution weights and all biases / norms point into the file mapping
+// (read-only, 64-byte aligned, never copied). Linear weights are repacked
+// once into the arena's permanent section as W^T (in x out, row-major), the B
+// operand of kernels/gemm; q/k/v of an attention share one packed in_proj
+// (in x 3F) and address it by column offset (ldb = 3F). Pointers stay valid
+// for the Engine's lifetime.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "common/status.h"
+#include "model_format/policy_file.h"
+
+namespace i2a::runtime {
+
+struct LinearW {
+  const float* wt = nullptr;  // packed W^T: in x ldb, columns [0, out)
+  int64_t ldb = 0;
+  const float* bias = nullptr;  // out, may be nullptr
+  int64_t in = 0, out = 0;
+};
+
+struct ConvW {
+  const float* w = nullptr;  // (cout, cin, k, k) = cout x (cin k k)
+  const float* bias = nullptr;
+  int64_t cout = 0, cin = 0, k = 1;
+};
+
+struct NormW {
+  const float* gamma = nullptr;
+  const float* beta = nullptr;
+};
+
+struct MhaW {
+  LinearW q, k, v, kv, out;  // kv: k and v side by side (2F columns)
+};
+
+struct AttnLayerW {  // RelativeCrossAttentionLayer
+  MhaW mha;
+  NormW norm;
+  bool adaln = false;
+  LinearW modulation;  // F -> 2F (scale | shift)
+};
+
+struct FfwLayerW {  // FeedforwardLayer
+  LinearW linear1, linear2;
+  NormW norm;
+  bool adaln = false;
+  LinearW modulation;
+};
+
+struct AttnModuleW {  // FFWRelative{Cross,Self}AttentionModule
+  std::vector<AttnLayerW> attn;
+  std::vector<FfwLayerW> ffw;
+};
+
+struct ParallelLayerW {  // ParallelAttentionLayer, cross_attention1 only
+  MhaW mha;
+  NormW norm12;
+  bool ffn = false;
+  LinearW ffn0, ffn3;
+  NormW norm122;
+};
+
+struct BottleneckW {
+  ConvW conv1, conv2, conv3;
+  bool has_downsample = false;
+  ConvW downsample;
+  int64_t stride = 1;
+};
+
+struct ModelWeights {
+  // Backbone (BN folded) and FPN level res3.
+  ConvW stem1, stem2, stem3;
+  std::vector<BottleneckW> blocks;
+  ConvW fpn_inner2, fpn_inner3, fpn_inner4, fpn_layer2;
+  // Encoder.
+  const float* curr_gripper_embed = nullptr;  // nhist x F
+  AttnModuleW gripper_context;
+  LinearW instruction_encoder;
+  std::vector<ParallelLayerW> vl_attention;
+  LinearW transform_enc0, transform_enc2, transform_len_agg;
+  // Head.
+  LinearW traj_encoder, time_emb1, time_emb3, gripper_emb0, gripper_emb2;
+  std::vector<ParallelLayerW> traj_lang;
+  AttnModuleW cross_attn, self_attn, rotation_attn, position_attn;
+  LinearW rotation_proj, rotation_pred0, rotation_pred2;
+  LinearW position_proj, position_pred0, position_pred2;
+  LinearW openess_pred0, openess_pred2;
+  // Noise schedules (T).
+  const float* position_alphas_cumprod = nullptr;
+  const float* rotation_alphas_cumprod = nullptr;
+};
+
+// Binds every tensor; linear weights get pack jobs. Errors name the tensor.
+class WeightBinder {
+ public:
+  explicit WeightBinder(const model_format::PolicyFile& file) : file_(file) {}
+  Status bind(ModelWeights* w);
+  // Floats of packed storage needed (call after bind).
+  int64_t packed_floats() const { return packed_floats_; }
+  // Writes the packed weights into `storage` (packed_floats() floats) and
+  // points the LinearW entries at it.
+  void pack(float* storage);
+
+ private:
+  struct PackJob {
+    std::string name;  // tensor
+    int64_t rows = 0, cols = 0;  // (out, in) of the stored weight
+    int64_t offset = 0;          // floats into storage
+    std::vector<LinearW*> targets;
+    std::vector<int64_t> column_offsets;
+  };
+  Result<const model_format::TensorView*> tensor(const std::string& name, std::vector<uint64_t> shape);
+  Status linear(const std::string& prefix, int64_t out, int64_t in, bool bias, LinearW* w);
+  Status conv(const std::string& prefix, int64_t out, int64_t in, int64_t k, ConvW* w);
+  Status norm(const std::string& prefix, int64_t f, NormW* w);
+  Status mha(const std::string& prefix, int64_t f, MhaW* w);
+  Status attn_module(const std::string& prefix, int64_t f, uint32_t layers, bool adaln, AttnModuleW* m);
+  Status parallel(const std::string& prefix, int64_t f, uint32_t layers, bool ffn,
+                  std::vector<ParallelLayerW>* out);
+
+  const model_format::PolicyFile& file_;
+  std::vector<PackJob> jobs_;
+  int64_t packed_floats_ = 0;
+};
+
+}  // namespace i2a::runtime

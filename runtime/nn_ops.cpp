@@ -1,0 +1,206 @@
+#include "runtime/nn_ops.h"
+
+#include <algorithm>
+#include <cmath>
+
+namespace i2a::runtime {
+namespace {
+
+// Work below this many multiply-adds is not worth a thread handoff.
+constexpr int64_t kParallelMacs = 1 << 15;
+
+template <typename F>
+void parallel_rows(const OpContext& ctx, int64_t rows, int64_t cost_per_row, F&& fn) {
+  if (ctx.pool == nullptr || ctx.pool->threads() == 1 || rows < 2 || rows * cost_per_row < kParallelMacs) {
+    fn(int64_t{0}, rows);
+    return;
+  }
+  auto task = [&](int part, int parts) {
+    const int64_t begin = rows * part / parts;
+    const int64_t end = rows * (part + 1) / parts;
+    fn(begin, end);
+  };
+  ctx.pool->run(task);
+}
+
+}  // namespace
+
+kernels::GemmFn gemm_for(const kernels::KernelTable& k, Precision p) {
+  switch (p) {
+    case Precision::kAcc64: return k.gemm_f32_acc64;
+    case Precision::kFmaK256: return k.gemm_f32_fma_k256;
+    case Precision::kF32: break;
+  }
+  return k.gemm_f32;
+}
+
+int64_t padded_head_dim(int64_t head_dim) { return (head_dim + 7) / 8 * 8; }
+
+AttentionScratchSize attention_scratch_size(int64_t head_dim, int64_t max_queries, int64_t max_keys,
+                                            int64_t max_scores) {
+  const int64_t hp = padded_head_dim(head_dim);
+  return {head_dim * max_keys, max_keys * hp, max_scores, max_queries * hp};
+}
+
+void gemm(const OpContext& ctx, const kernels::GemmArgs& g) {
+  const kernels::GemmFn fn = gemm_for(*ctx.k, ctx.precision);
+  const int64_t macs = g.M * g.N * g.K;
+  if (ctx.pool == nullptr || ctx.pool->threads() == 1 || macs < kParallelMacs) {
+    fn(g, {0, g.M, 0, g.N});
+    return;
+  }
+  // Split the larger output dimension at a multiple of the register block.
+  auto task = [&](int part, int parts) {
+    if (g.M >= g.N) {
+      const int64_t blocks = (g.M + 3) / 4;
+      const int64_t b0 = blocks * part / parts, b1 = blocks * (part + 1) / parts;
+      fn(g, {b0 * 4, std::min(b1 * 4, g.M), 0, g.N});
+    } else {
+      const int64_t blocks = (g.N + 7) / 8;
+      const int64_t b0 = blocks * part / parts, b1 = blocks * (part + 1) / parts;
+      fn(g, {0, g.M, b0 * 8, std::min(b1 * 8, g.N)});
+    }
+  };
+  ctx.pool->run(task);
+}
+
+void linear(const OpContext& ctx, const LinearW& w, const float* x, int64_t ldx, int64_t rows, float* y,
+            int64_t ldy, bool relu) {
+  kernels::GemmArgs g;
+  g.M = rows;
+  g.N = w.out;
+  g.K = w.in;
+  g.a = x;
+  g.lda = ldx;
+  g.b = w.wt;
+  g.ldb = w.ldb;
+  g.c = y;
+  g.ldc = ldy;
+  g.bias_n = w.bias;
+  g.relu = relu;
+  gemm(ctx, g);
+}
+
+void layernorm(const OpContext& ctx, const NormW& w, const float* x, int64_t rows, int64_t f, float* y) {
+  parallel_rows(ctx, rows, f * 4, [&](int64_t r0, int64_t r1) {
+    ctx.k->layernorm(x, f, w.gamma, w.beta, 1e-5f, y, r0, r1);
+  });
+}
+
+void conv2d(const OpContext& ctx, const ConvW& w, const float* x, int64_t height, int64_t width,
+            int64_t stride, int64_t pad, float* cols, float* y, bool relu) {
+  kernels::ConvGeometry geo{w.cin, height, width, w.k, stride, pad};
+  const int64_t ho = geo.out_height(), wo = geo.out_width();
+  const float* b = x;
+  if (!(w.k == 1 && stride == 1 && pad == 0)) {
+    const int64_t rows = w.cin * w.k * w.k;
+    parallel_rows(ctx, rows, ho * wo, [&](int64_t r0, int64_t r1) { ctx.k->im2col(x, geo, cols, r0, r1); });
+    b = cols;
+  }
+  kernels::GemmArgs g;
+  g.M = w.cout;
+  g.N = ho * wo;
+  g.K = w.cin * w.k * w.k;
+  g.a = w.w;
+  g.lda = g.K;
+  g.b = b;
+  g.ldb = ho * wo;
+  g.c = y;
+  g.ldc = ho * wo;
+  g.bias_m = w.bias;
+  g.relu = relu;
+  gemm(ctx, g);
+}
+
+void avgpool(const OpContext& ctx, const float* x, int64_t channels, int64_t height, int64_t width,
+             int64_t s, float* y) {
+  parallel_rows(ctx, channels, height * width, [&](int64_t c0, int64_t c1) {
+    ctx.k->avgpool(x, channels, height, width, s, y, c0, c1);
+  });
+}
+
+void attention(const OpContext& ctx, int64_t heads, int64_t t, int64_t s, int64_t f, const float* q,
+               int64_t ldq, const float* k, int64_t ldk, const float* v, int64_t ldv, float* out,
+               const AttentionScratch& scratch) {
+  const int64_t hd = f / heads;
+  const int64_t hp = padded_head_dim(hd);
+  const kernels::GemmFn fn = gemm_for(*ctx.k, ctx.precision);
+  auto one_head = [&](int64_t h, int slot) {
+    float* kt = scratch.kt[slot];
+    float* vp = scratch.vpad[slot];
+    float* sc = scratch.scores[slot];
+    float* op = scratch.outp[slot];
+    for (int64_t j = 0; j < s; ++j) {
+      const float* kr = k + j * ldk + h * hd;
+      const float* vr = v + j * ldv + h * hd;
+      for (int64_t d = 0; d < hd; ++d) kt[d * s + j] = kr[d];
+      float* vo = vp + j * hp;
+      for (int64_t d = 0; d < hd; ++d) vo[d] = vr[d];
+      for (int64_t d = hd; d < hp; ++d) vo[d] = 0.0f;
+    }
+    kernels::GemmArgs g;
+    g.M = t;
+    g.N = s;
+    g.K = hd;
+    g.a = q + h * hd;
+    g.lda = ldq;
+    g.b = kt;
+    g.ldb = s;
+    g.c = sc;
+    g.ldc = s;
+    fn(g, {0, t, 0, s});
+    ctx.k->softmax_rows(sc, s, s, 0, t);
+    kernels::GemmArgs p;
+    p.M = t;
+    p.N = hp;
+    p.K = s;
+    p.a = sc;
+    p.lda = s;
+    p.b = vp;
+    p.ldb = hp;
+    p.c = op;
+    p.ldc = hp;
+    fn(p, {0, t, 0, hp});
+    for (int64_t i = 0; i < t; ++i)
+      for (int64_t d = 0; d < hd; ++d) out[i * f + h * hd + d] = op[i * hp + d];
+  };
+  if (ctx.pool == nullptr || ctx.pool->threads() == 1 || t * s * hd * heads < kParallelMacs) {
+    for (int64_t h = 0; h < heads; ++h) one_head(h, 0);
+    return;
+  }
+  auto task = [&](int part, int parts) {
+    for (int64_t h = part; h < heads; h += parts) one_head(h, part);
+  };
+  ctx.pool->run(task);
+}
+
+void rotary(const OpContext& ctx, float* x, int64_t rows, int64_t f, int64_t ld, const float* cos,
+            const float* sin) {
+  parallel_rows(ctx, rows, f, [&](int64_t r0, int64_t r1) { ctx.k->rotary_apply(x, f, ld, cos, sin, r0, r1); });
+}
+
+void scale_rows(float* x, int64_t rows, int64_t f, int64_t ld, float scale) {
+  for (int64_t r = 0; r < rows; ++r)
+    for (int64_t i = 0; i < f; ++i) x[r * ld + i] *= scale;
+}
+
+void adaln_apply(const float* x, int64_t rows, int64_t f, const float* mod, float* y) {
+  const float* scale = mod;
+  const float* shift = mod + f;
+  for (int64_t r = 0; r < rows; ++r)
+    for (int64_t i = 0; i < f; ++i) {
+      const float s1 = 1.0f + scale[i];
+      const float m = x[r * f + i] * s1;
+      y[r * f + i] = m + shift[i];
+    }
+}
+
+void add(const float* x, const float* z, int64_t n, float* y) {
+  for (int64_t i = 0; i < n; ++i) y[i] = x[i] + z[i];
+}
+
+void silu(const float* x, int64_t n, float* y) {
+  for (int64_t i = 0; i < n; ++i) y[i] = x[i] / (1.0f + std::exp(-x[i]));
+}
+
+}  // namespace i2a::runtime

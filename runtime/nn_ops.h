@@ -1,0 +1,83 @@
+// Layer-level operations on arena buffers, split across the WorkerPool.
+//
+// Activations are row-major token matrices (rows x F) or NCHW planes of one
+// image. Every op splits its output rows / columns / heads between the
+// threads and never a reduction, so the result is bit-identical for 1 or 2
+// threads. None allocates, locks or fails: shapes were checked at prepare.
+// Precision selects the GEMM: kAcc64 double accumulation (backbone / FPN
+// convolutions, whose reference arithmetic, BN unfolded and oneDNN, cannot be
+// replayed), kFmaK256 the reference BLAS's accumulation order (encoder
+// attention: its features decide farthest point sampling), kF32 plain float
+// accumulation (the head, the hot loop).
+#pragma once
+
+#include <cstdint>
+
+#include "kernels/dispatch.h"
+#include "runtime/model_weights.h"
+#include "runtime/worker_pool.h"
+
+namespace i2a::runtime {
+
+enum class Precision : uint8_t { kF32, kAcc64, kFmaK256 };
+kernels::GemmFn gemm_for(const kernels::KernelTable& k, Precision p);
+
+struct OpContext {
+  const kernels::KernelTable* k = nullptr;
+  WorkerPool* pool = nullptr;
+  Precision precision = Precision::kF32;
+};
+
+// Per-thread scratch of attention(): sized by attention_scratch_floats().
+struct AttentionScratch {
+  float* kt[2] = {nullptr, nullptr};      // head_dim x max_keys
+  float* vpad[2] = {nullptr, nullptr};    // max_keys x padded head_dim
+  float* scores[2] = {nullptr, nullptr};  // max_queries x max_keys
+  float* outp[2] = {nullptr, nullptr};    // max_queries x padded head_dim
+};
+int64_t padded_head_dim(int64_t head_dim);
+struct AttentionScratchSize {
+  int64_t kt, vpad, scores, outp;  // floats per thread
+};
+AttentionScratchSize attention_scratch_size(int64_t head_dim, int64_t max_queries, int64_t max_keys,
+                                            int64_t max_scores);
+
+void gemm(const OpContext& ctx, const kernels::GemmArgs& g);
+
+// y (rows x out, row stride ldy) = act(x (rows x in, row stride ldx) W^T + b).
+void linear(const OpContext& ctx, const LinearW& w, const float* x, int64_t ldx, int64_t rows, float* y,
+            int64_t ldy, bool relu = false);
+inline void linear(const OpContext& ctx, const LinearW& w, const float* x, int64_t rows, float* y,
+                   bool relu = false) {
+  linear(ctx, w, x, w.in, rows, y, w.out, relu);
+}
+
+void layernorm(const OpContext& ctx, const NormW& w, const float* x, int64_t rows, int64_t f, float* y);
+
+// y = conv(x) + bias (+ ReLU); 1x1 stride-1 convs read x directly, others go
+// through `cols` (cin*k*k x Ho*Wo floats).
+void conv2d(const OpContext& ctx, const ConvW& w, const float* x, int64_t height, int64_t width,
+            int64_t stride, int64_t pad, float* cols, float* y, bool relu);
+void avgpool(const OpContext& ctx, const float* x, int64_t channels, int64_t height, int64_t width,
+             int64_t s, float* y);
+
+// out (T x F, ld F) = concat_h softmax(q_h k_h^T) v_h for `heads` heads;
+// q already scaled and rotated; k rows with stride ldk, v with stride ldv.
+void attention(const OpContext& ctx, int64_t heads, int64_t t, int64_t s, int64_t f, const float* q,
+               int64_t ldq, const float* k, int64_t ldk, const float* v, int64_t ldv, float* out,
+               const AttentionScratch& scratch);
+
+// In-place rotary on rows x f (row stride ld) with per-row cos/sin (stride f).
+void rotary(const OpContext& ctx, float* x, int64_t rows, int64_t f, int64_t ld, const float* cos,
+            const float* sin);
+
+// x (rows x f) *= scale (float32, PyTorch's `q * scaling`).
+void scale_rows(float* x, int64_t rows, int64_t f, int64_t ld, float scale);
+// y = x * (1 + scale) + shift, with scale|shift = mod (2F) shared by all rows.
+void adaln_apply(const float* x, int64_t rows, int64_t f, const float* mod, float* y);
+// y = x + z elementwise.
+void add(const float* x, const float* z, int64_t n, float* y);
+// y = silu(x) = x / (1 + exp(-x)).
+void silu(const float* x, int64_t n, float* y);
+
+}  // namespace i2a::runtime

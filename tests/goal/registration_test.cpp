@@ -1,0 +1,133 @@
+// Correspondence-free registration. The proof the issue asks for: known
+// rigid motions applied to the real reconstructed clouds
+// (imagined/*/pcd.ply), with 1 mm sensor noise, 30 % outliers and 60 %
+// partial overlap; T_obj must come back within 1 degree and 2 mm in at least
+// 95 % of seeded trials, while the release's random-pair Kabsch, measured on
+// the very same trials, fails. Plus: determinism across thread counts, a
+// clear failure when nothing fits, degenerate clouds.
+#include <gtest/gtest.h>
+
+#include <cstdio>
+
+#include "goal/kabsch.h"
+#include "goal/ply_io.h"
+#include "goal/registration.h"
+#include "tests/goal/goal_test_util.h"
+#include "tests/goal/registration_trials.h"
+
+namespace i2a::goal {
+namespace {
+
+struct Tally {
+  int trials = 0, ours = 0, release = 0;
+};
+
+// Runs `n` seeded trials on `cloud`, printing every trial that misses.
+Tally run_trials(const std::string& name, const std::vector<Eigen::Vector3d>& cloud, int n, uint64_t first_seed) {
+  Tally t;
+  RegistrationOptions opt;
+  opt.inlier_distance = 0.004;
+  opt.threads = 2;
+  for (int k = 0; k < n; ++k) {
+    const uint64_t seed = first_seed + static_cast<uint64_t>(k);
+    const testing::Trial trial = testing::make_trial(cloud, seed);
+    ++t.trials;
+    Result<RegistrationResult> r = register_clouds(trial.source, trial.target, opt);
+    double ea = 180.0, et = 1.0;
+    if (r.is_ok()) {
+      ea = testing::rotation_error_deg(trial, r.value().transform);
+      et = testing::centroid_error_m(trial, r.value().transform);
+    }
+    const bool ok = ea < 1.0 && et < 0.002;
+    t.ours += ok;
+    // The release's estimator on the same sets (its t is a centroid
+    // displacement, so compare it with the true one).
+    Result<RigidTransform> rel = release_random_pair_kabsch(trial.source, trial.target, seed);
+    const double ra = rotation_angle_between(rel.value().R, trial.truth.R) * 180.0 / M_PI;
+    const double rt = (rel.value().t - (trial.truth.apply(trial.centroid) - trial.centroid)).norm();
+    t.release += ra < 1.0 && rt < 0.002;
+    if (!ok) {
+      std::printf("  miss: %s seed %llu: rotation error %.3f deg, centroid error %.2f mm, %s\n", name.c_str(),
+                  static_cast<unsigned long long>(seed), ea, et * 1000.0, r.is_ok() ? "" : r.status().message().c_str());
+    }
+  }
+  std::printf("%-32s ours %2d/%2d within 1 deg & 2 mm, release random-pair Kabsch %2d/%2d\n", name.c_str(), t.ours, t.trials, t.release, t.trials);
+  return t;
+}
+
+TEST(Registration, RealReconstructedCloudsUnderNoiseOutliersAndPartialOverlap) {
+  const std::string dir = testing::rlbench_dir();
+  if (dir.empty()) GTEST_SKIP() << "shared RLBench data not found (set I2A_SHARED_DIR to the shared folder)";
+  Tally all;
+  uint64_t seed = 1000;
+  for (const testing::RlbenchTask& task : testing::rlbench_tasks()) {
+    Result<PointCloud> c = read_ply(dir + "/imagined/" + task.task + "/pcd.ply");
+    ASSERT_TRUE(c.is_ok()) << c.status().message();
+    const Tally t = run_trials(task.task, c.value().points, 15, seed);
+    seed += 100;
+    all.trials += t.trials;
+    all.ours += t.ours;
+    all.release += t.release;
+  }
+  std::printf("all clouds: ours %d/%d (%.1f %%), release %d/%d (%.1f %%)\n", all.ours, all.trials, 100.0 * all.ours / all.trials, all.release,
+              all.trials, 100.0 * all.release / all.trials);
+  EXPECT_GE(all.ours, static_cast<int>(std::ceil(0.95 * all.trials)));
+  EXPECT_LE(all.release, all.trials / 20) << "the release's random pairing should not recover these motions";
+}
+
+TEST(Registration, SyntheticObjectUnderNoiseOutliersAndPartialOverlap) {
+  // Same protocol on a procedurally built asymmetric object, so that a fresh
+  // clone without the shared data still checks the estimator.
+  const Tally t = run_trials("synthetic L-shaped object", testing::synthetic_object(), 12, 7);
+  EXPECT_GE(t.ours, 11);
+  EXPECT_LE(t.release, 0);
+}
+
+TEST(Registration, BitIdenticalForOneAndTwoThreads) {
+  const testing::Trial trial = testing::make_trial(testing::synthetic_object(), 3);
+  RegistrationOptions one, two;
+  one.inlier_distance = two.inlier_distance = 0.004;
+  one.threads = 1;
+  two.threads = 2;
+  Result<RegistrationResult> a = register_clouds(trial.source, trial.target, one);
+  Result<RegistrationResult> b = register_clouds(trial.source, trial.target, two);
+  ASSERT_TRUE(a.is_ok() && b.is_ok());
+  EXPECT_EQ(a.value().transform.matrix(), b.value().transform.matrix());
+  EXPECT_EQ(a.value().fitness, b.value().fitness);
+  EXPECT_EQ(a.value().rmse, b.value().rmse);
+}
+
+TEST(Registration, FailsClearlyWhenNoHypothesisFits) {
+  // A ball of points against a thin plate: no rigid motion puts 30 % of the
+  // ball within 4 mm of the plate.
+  SplitMix64 rng(11);
+  std::vector<Eigen::Vector3d> ball, plate;
+  for (int i = 0; i < 3000; ++i) {
+    Eigen::Vector3d p(rng.normal(), rng.normal(), rng.normal());
+    ball.push_back(0.1 * p.normalized() * std::cbrt(rng.uniform()));
+    plate.emplace_back(0.3 * rng.uniform(), 0.3 * rng.uniform(), 0.0005 * rng.uniform());
+  }
+  RegistrationOptions opt;
+  opt.inlier_distance = 0.004;
+  Result<RegistrationResult> r = register_clouds(ball, plate, opt);
+  ASSERT_FALSE(r.is_ok());
+  EXPECT_NE(r.status().message().find("no hypothesis fits"), std::string::npos) << r.status().message();
+}
+
+TEST(Registration, DegenerateCloudsAreRejected) {
+  std::vector<Eigen::Vector3d> line, few(5, Eigen::Vector3d::Zero()), ok = testing::synthetic_object(8);
+  for (int i = 0; i < 100; ++i) line.emplace_back(0.01 * i, 0.0, 0.0);
+  Result<RegistrationResult> r = register_clouds(line, ok, RegistrationOptions{});
+  ASSERT_FALSE(r.is_ok());
+  EXPECT_NE(r.status().message().find("lie on a line"), std::string::npos);
+  r = register_clouds(ok, few, RegistrationOptions{});
+  ASSERT_FALSE(r.is_ok());
+  EXPECT_NE(r.status().message().find("need at least 10"), std::string::npos);
+  std::vector<Eigen::Vector3d> same(50, Eigen::Vector3d(1, 2, 3));
+  r = register_clouds(same, ok, RegistrationOptions{});
+  ASSERT_FALSE(r.is_ok());
+  EXPECT_NE(r.status().message().find("coincide"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace i2a::goal

@@ -1,0 +1,46 @@
+// The kernel table: filled once, I2A_ISA forces a variant, an unknown or
+// unavailable ISA is an error that names it (never a silent fallback).
+#include <gtest/gtest.h>
+
+#include <cstdlib>
+
+#include "kernels/dispatch.h"
+
+namespace i2a::kernels {
+namespace {
+
+TEST(Dispatch, ScalarTableIsComplete) {
+  ASSERT_TRUE(init_kernels_for(Isa::kScalar).is_ok());
+  const KernelTable& t = kernel_table();
+  EXPECT_EQ(t.isa, Isa::kScalar);
+  EXPECT_NE(t.gemm_f32, nullptr);
+  EXPECT_NE(t.gemm_f32_acc64, nullptr);
+  EXPECT_NE(t.gemm_f32_fma_k256, nullptr);
+  EXPECT_NE(t.im2col, nullptr);
+  EXPECT_NE(t.avgpool, nullptr);
+  EXPECT_NE(t.layernorm, nullptr);
+  EXPECT_NE(t.softmax_rows, nullptr);
+  EXPECT_NE(t.rotary_apply, nullptr);
+  EXPECT_NE(t.bilinear_resize, nullptr);
+}
+
+TEST(Dispatch, EnvironmentOverride) {
+  ASSERT_EQ(setenv("I2A_ISA", "scalar", 1), 0);
+  EXPECT_TRUE(init_kernels().is_ok());
+  EXPECT_EQ(kernel_table().isa, Isa::kScalar);
+
+  ASSERT_EQ(setenv("I2A_ISA", "avx2", 1), 0);
+  Status st = init_kernels();
+  EXPECT_FALSE(st.is_ok());
+  EXPECT_NE(st.message().find("avx2"), std::string::npos) << st.message();
+
+  ASSERT_EQ(setenv("I2A_ISA", "sse9", 1), 0);
+  st = init_kernels();
+  EXPECT_FALSE(st.is_ok());
+  EXPECT_NE(st.message().find("sse9"), std::string::npos) << st.message();
+  ASSERT_EQ(unsetenv("I2A_ISA"), 0);
+  EXPECT_TRUE(init_kernels().is_ok());
+}
+
+}  // namespace
+}  // namespace i2a::kernels

@@ -1,0 +1,179 @@
+// A counting allocator (replaced operator new/delete and glibc malloc family)
+// proves that, after prepare(), inferences allocate nothing: 1000 inferences
+// of a tiny policy with 2 threads, and 3 of the official small size. Also
+// reports the arena size of the paper configuration.
+//
+// Under ASan/TSan the sanitizer owns malloc; the counting tests then skip.
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <new>
+
+#include "tests/runtime/runtime_test_support.h"
+
+#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
+#define I2A_COUNTING_ALLOCATOR 0
+#else
+#define I2A_COUNTING_ALLOCATOR 1
+#endif
+
+namespace {
+std::atomic<bool> g_counting{false};
+std::atomic<long> g_allocations{0};
+inline void note_allocation() {
+  if (g_counting.load(std::memory_order_relaxed)) g_allocations.fetch_add(1, std::memory_order_relaxed);
+}
+}  // namespace
+
+#if I2A_COUNTING_ALLOCATOR
+extern "C" {
+void* __libc_malloc(size_t);
+void* __libc_calloc(size_t, size_t);
+void* __libc_realloc(void*, size_t);
+void* __libc_memalign(size_t, size_t);
+void __libc_free(void*);
+
+void* malloc(size_t n) {
+  note_allocation();
+  return __libc_malloc(n);
+}
+void* calloc(size_t a, size_t b) {
+  note_allocation();
+  return __libc_calloc(a, b);
+}
+void* realloc(void* p, size_t n) {
+  note_allocation();
+  return __libc_realloc(p, n);
+}
+void* aligned_alloc(size_t alignment, size_t n) {
+  note_allocation();
+  return __libc_memalign(alignment, n);
+}
+int posix_memalign(void** out, size_t alignment, size_t n) {
+  note_allocation();
+  *out = __libc_memalign(alignment, n);
+  return *out != nullptr ? 0 : 12;  // ENOMEM
+}
+void free(void* p) { __libc_free(p); }
+}
+
+void* operator new(size_t n) {
+  note_allocation();
+  void* p = __libc_malloc(n == 0 ? 1 : n);
+  if (p == nullptr) throw std::bad_alloc();
+  return p;
+}
+void* operator new[](size_t n) { return operator new(n); }
+void* operator new(size_t n, std::align_val_t a) {
+  note_allocation();
+  void* p = __libc_memalign(static_cast<size_t>(a), n == 0 ? 1 : n);
+  if (p == nullptr) throw std::bad_alloc();
+  return p;
+}
+void* operator new[](size_t n, std::align_val_t a) { return operator new(n, a); }
+void* operator new(size_t n, const std::nothrow_t&) noexcept {
+  note_allocation();
+  return __libc_malloc(n == 0 ? 1 : n);
+}
+void* operator new[](size_t n, const std::nothrow_t&) noexcept { return operator new(n, std::nothrow); }
+void operator delete(void* p) noexcept { __libc_free(p); }
+void operator delete[](void* p) noexcept { __libc_free(p); }
+void operator delete(void* p, size_t) noexcept { __libc_free(p); }
+void operator delete[](void* p, size_t) noexcept { __libc_free(p); }
+void operator delete(void* p, std::align_val_t) noexcept { __libc_free(p); }
+void operator delete[](void* p, std::align_val_t) noexcept { __libc_free(p); }
+void operator delete(void* p, size_t, std::align_val_t) noexcept { __libc_free(p); }
+void operator delete[](void* p, size_t, std::align_val_t) noexcept { __libc_free(p); }
+#endif
+
+namespace i2a::runtime {
+namespace {
+
+using testing::make_inputs;
+using testing::tiny_config;
+using testing::write_tiny_policy;
+
+long count_allocations_over(Engine& e, const PolicyInputs& in, int inferences, std::vector<float>& out) {
+  NoiseSource n;
+  g_allocations.store(0);
+  g_counting.store(true);
+  bool all_ok = true;
+  for (int i = 0; i < inferences; ++i) {
+    n.seed = static_cast<uint64_t>(i);
+    all_ok = e.infer(in, n, out).is_ok() && all_ok;
+  }
+  g_counting.store(false);
+  EXPECT_TRUE(all_ok);
+  return g_allocations.load();
+}
+
+TEST(ZeroAllocation, CounterSeesAllocations) {
+  if (!I2A_COUNTING_ALLOCATOR) GTEST_SKIP() << "counting allocator disabled under sanitizers";
+  g_allocations.store(0);
+  g_counting.store(true);
+  auto* v = new std::vector<int>(100);
+  void* m = std::malloc(10);
+  g_counting.store(false);
+  std::free(m);
+  delete v;
+  EXPECT_GE(g_allocations.load(), 3);  // the vector object, its buffer, malloc
+}
+
+TEST(ZeroAllocation, ThousandInferencesAfterPrepare) {
+  if (!I2A_COUNTING_ALLOCATOR) GTEST_SKIP() << "counting allocator disabled under sanitizers";
+  const auto config = tiny_config(true, true, 2, 10);
+  const std::string path = write_tiny_policy(config, 21, "zero_alloc");
+  auto e = Engine::load(path);
+  ASSERT_TRUE(e.is_ok());
+  EngineOptions o;
+  o.threads = 2;
+  o.max_batch = 2;
+  o.max_traj_len = 2;
+  ASSERT_TRUE(e.value()->prepare(o).is_ok());
+  auto inputs = make_inputs(config, 2, 2, 3);
+  std::vector<float> out(32);
+  const long n = count_allocations_over(*e.value(), inputs->inputs, 1000, out);
+  std::printf("allocations during 1000 inferences: %ld (arena %zu bytes)\n", n, e.value()->arena_report().total_bytes);
+  EXPECT_EQ(n, 0);
+}
+
+TEST(ZeroAllocation, OfficialSmallSizeAndPaperArena) {
+  if (!I2A_COUNTING_ALLOCATOR) GTEST_SKIP() << "counting allocator disabled under sanitizers";
+  // The paper's sizes with seeded weights (i2a synth's synthesizer).
+  for (const char* name : {"small", "paper"}) {
+    model_format::PolicyConfig c = std::string(name) == "paper" ? model_format::paper_config() : model_format::small_config();
+    c.bounds_min = {-0.3, -0.6, 0.7};
+    c.bounds_max = {0.7, 0.6, 1.6};
+    c.bounds_source = "test";
+    const bool paper = std::string(name) == "paper";
+    if (!paper) c.diffusion.inference_steps = 10;  // keep the test fast; same code path
+    const std::string path = write_tiny_policy(c, 5, std::string("alloc_") + name);
+    auto e = Engine::load(path);
+    ASSERT_TRUE(e.is_ok()) << e.status().message();
+    EngineOptions o;
+    o.threads = 2;
+    o.max_batch = 1;
+    o.max_traj_len = 1;
+    ASSERT_TRUE(e.value()->prepare(o).is_ok());
+    const ArenaReport& r = e.value()->arena_report();
+    std::printf("%s config (B=1, L=1): arena %.2f MiB = %.2f MiB packed weights + %.2f MiB planned activations (%zu buffers)\n",
+                name, static_cast<double>(r.total_bytes) / 1048576.0, static_cast<double>(r.packed_weight_bytes) / 1048576.0,
+                static_cast<double>(r.activation_bytes) / 1048576.0, r.buffers);
+    EXPECT_LT(r.total_bytes, size_t{512} << 20);
+    if (paper) {  // a paper-size inference belongs in bench/, not in a test
+      e.value().reset();
+      std::filesystem::remove(path);  // 100 MB
+      continue;
+    }
+    auto inputs = make_inputs(c, 1, 1, 4);
+    std::vector<float> out(8);
+    const long n = count_allocations_over(*e.value(), inputs->inputs, 3, out);
+    EXPECT_EQ(n, 0);
+  }
+}
+
+}  // namespace
+}  // namespace i2a::runtime
