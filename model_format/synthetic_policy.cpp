@@ -2,31 +2,14 @@
 
 #include <cmath>
 #include <cstring>
-#include <numbers>
 
+#include "common/splitmix64.h"
 #include "model_format/noise_schedule.h"
 #include "model_format/policy_layout.h"
 #include "model_format/sha256.h"
 
 namespace i2a::model_format {
 namespace {
-
-struct SplitMix64 {
-  uint64_t state;
-  uint64_t next() {
-    uint64_t z = (state += 0x9e3779b97f4a7c15ULL);
-    z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
-    z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
-    return z ^ (z >> 31);
-  }
-  // Uniform in (0, 1]: never 0, so log() below is finite.
-  double uniform() { return (static_cast<double>(next() >> 11) + 1.0) * 0x1.0p-53; }
-  double normal() {
-    const double u1 = uniform();
-    const double u2 = uniform();
-    return std::sqrt(-2.0 * std::log(u1)) * std::cos(2.0 * std::numbers::pi * u2);
-  }
-};
 
 std::vector<uint8_t> to_bytes(const std::vector<float>& v) {
   std::vector<uint8_t> b(v.size() * 4);
@@ -55,7 +38,7 @@ std::vector<WriterTensor> synthesize_tensors(PolicyConfig* config, uint64_t seed
     uint64_t count = 1;
     for (uint64_t d : e.shape) count *= d;
     std::vector<float> values(count);
-    SplitMix64 rng{seed * 0x100000001b3ULL + index};
+    SplitMix64 rng(seed * 0x100000001b3ULL + index);
     const uint64_t fan_in = e.shape.size() > 1 ? count / e.shape[0] : 1;
     switch (e.init) {
       case ExpectedTensor::Init::kFanIn: {

@@ -15,22 +15,13 @@
 #include <string>
 #include <vector>
 
+#include "common/splitmix64.h"
+
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size);
 
 namespace {
 
-struct SplitMix64 {
-  uint64_t state;
-  uint64_t next() {
-    uint64_t z = (state += 0x9e3779b97f4a7c15ULL);
-    z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
-    z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
-    return z ^ (z >> 31);
-  }
-  size_t below(size_t n) { return n == 0 ? 0 : static_cast<size_t>(next() % n); }
-};
-
-std::vector<uint8_t> mutate(const std::vector<std::vector<uint8_t>>& corpus, SplitMix64& rng) {
+std::vector<uint8_t> mutate(const std::vector<std::vector<uint8_t>>& corpus, i2a::SplitMix64& rng) {
   std::vector<uint8_t> d = corpus[rng.below(corpus.size())];
   const size_t edits = 1 + rng.below(4);
   for (size_t e = 0; e < edits; ++e) {
@@ -96,7 +87,7 @@ int main(int argc, char** argv) {
   }
   if (corpus.empty()) corpus.emplace_back();  // still fuzz from the empty input
   for (const auto& c : corpus) LLVMFuzzerTestOneInput(c.data(), c.size());
-  SplitMix64 rng{seed};
+  i2a::SplitMix64 rng(seed);
   for (size_t i = 0; i < mutations; ++i) {
     const std::vector<uint8_t> d = mutate(corpus, rng);
     LLVMFuzzerTestOneInput(d.data(), d.size());
