@@ -159,6 +159,7 @@ TEST(CorruptFile, EveryTruncationIsRejected) {
     ASSERT_TRUE(error.find("truncated") != std::string::npos || error.find("shorter than") != std::string::npos)
         << "truncation to " << n << " bytes gave: " << error;
   }
+  std::printf("all %zu truncations of the %zu-byte tiny policy rejected\n", bytes.size(), bytes.size());
 }
 
 TEST(CorruptFile, EveryHeaderBitFlipIsRejected) {
