@@ -1,5 +1,6 @@
 #include "common/npy.h"
 
+#include <cstdio>
 #include <cstring>
 #include <fstream>
 #include <limits>
@@ -213,7 +214,10 @@ Status write_npy(const std::string& path, NpyDtype dtype, const std::vector<int6
   header.append((64 - unpadded % 64) % 64, ' ');
   header.push_back('\n');
 
-  std::ofstream out(path, std::ios::binary | std::ios::trunc);
+  // Written under a temporary name and renamed, so a reader never sees a
+  // half-written array and a failed write leaves any old file in place.
+  const std::string tmp = path + ".tmp";
+  std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
   if (!out) return fail(path, "cannot create file");
   out.write(kMagic, kMagicSize);
   const char version[2] = {1, 0};
@@ -225,7 +229,14 @@ Status write_npy(const std::string& path, NpyDtype dtype, const std::vector<int6
   out.write(static_cast<const char*>(data),
             static_cast<std::streamsize>(static_cast<size_t>(count) * npy_dtype_size(dtype)));
   out.close();
-  if (!out) return fail(path, "write error");
+  if (!out) {
+    std::remove(tmp.c_str());
+    return fail(path, "write error");
+  }
+  if (std::rename(tmp.c_str(), path.c_str()) != 0) {
+    std::remove(tmp.c_str());
+    return fail(path, "cannot rename the temporary file into place");
+  }
   return Status::ok();
 }
 

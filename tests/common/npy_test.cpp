@@ -95,3 +95,22 @@ TEST(Npy, ConvertsFloat64ToFloat32AndRejectsIntegers) {
 
 }  // namespace
 }  // namespace i2a
+
+namespace i2a {
+namespace {
+
+TEST(Npy, WriteLeavesNoTemporaryAndReportsAnUnwritableDirectory) {
+  const auto dir = std::filesystem::temp_directory_path() / "i2a_npy_atomic";
+  std::filesystem::create_directories(dir);
+  const int64_t v = 42;
+  ASSERT_TRUE(write_npy((dir / "a.npy").string(), NpyDtype::kI64, {1}, &v).is_ok());
+  EXPECT_TRUE(std::filesystem::exists(dir / "a.npy"));
+  EXPECT_FALSE(std::filesystem::exists(dir / "a.npy.tmp"));
+  const Status st = write_npy((dir / "missing" / "b.npy").string(), NpyDtype::kI64, {1}, &v);
+  ASSERT_FALSE(st.is_ok());
+  EXPECT_NE(st.message().find("cannot create file"), std::string::npos) << st.message();
+  std::filesystem::remove_all(dir);
+}
+
+}  // namespace
+}  // namespace i2a
