@@ -112,6 +112,14 @@ std::vector<size_t> dense_subset(const std::vector<Eigen::Vector3d>& points, con
 
 namespace {
 
+// Joins a helper thread on every way out of the function (early returns).
+struct JoinOnExit {
+  std::thread thread;
+  ~JoinOnExit() {
+    if (thread.joinable()) thread.join();
+  }
+};
+
 struct Metrics {
   double fitness = 0.0, rmse = 0.0;
   double color_agreement = 1.0;  // fraction of inliers whose colours match (1 without colours)
@@ -213,15 +221,14 @@ Result<RegistrationResult> register_clouds(const std::vector<Eigen::Vector3d>& s
   }
   const int threads = std::max(1, options.threads);
 
-  // The exact tree and the coarse grid are independent: build them at once.
+  // The exact KD-tree is not needed until the screening on the coarse grid
+  // is done: with two or more threads it is built on a helper thread
+  // meanwhile (its build is the largest serial step). Only the schedule
+  // depends on the thread count, never a result.
   std::unique_ptr<KdTree> tree_ptr;
-  std::unique_ptr<NearestGrid> grid_ptr;
-  parallel_tasks(2, threads, [&](size_t task) {
-    if (task == 0) tree_ptr = std::make_unique<KdTree>(target);
-    else grid_ptr = std::make_unique<NearestGrid>(target, options.grid_cells);
-  });
-  const KdTree& tree = *tree_ptr;
-  const NearestGrid& grid = *grid_ptr;
+  JoinOnExit builder;
+  if (threads >= 2) builder.thread = std::thread([&] { tree_ptr = std::make_unique<KdTree>(target); });
+  const NearestGrid grid(target, options.grid_cells);
   // Source subsets, all drawn from the points that are not isolated: sparse
   // clutter (sensor outliers) is dropped before any fitting; dense clutter
   // is left to the trimming. Final metrics use every source point.
@@ -293,6 +300,10 @@ Result<RegistrationResult> register_clouds(const std::vector<Eigen::Vector3d>& s
   });
   std::sort(cands.begin(), cands.end(), better);
   keep_distinct(&cands, std::max<size_t>(1, options.keep_hypotheses), nms_angle, 2.0 * grid_inlier, ps.centroid);
+
+  if (builder.thread.joinable()) builder.thread.join();
+  else tree_ptr = std::make_unique<KdTree>(target);
+  const KdTree& tree = *tree_ptr;
 
   // Survivors converge on the grid, then are ranked exactly.
   IcpOptions converge = search;

@@ -19,7 +19,9 @@
 //    figures in the message: no hypothesis fits.
 //
 // Deterministic: no randomness; subsets are strided; `threads` only splits
-// nearest-neighbour queries, so results are bit-identical for 1 and 2.
+// nearest-neighbour queries and hypotheses into fixed slots and, with 2 or
+// more, builds the exact KD-tree on a helper thread during the coarse
+// screening, so results are bit-identical for 1 and 2.
 // Units are the clouds' own (metres for every metric cloud here).
 #pragma once
 
