@@ -24,7 +24,9 @@ add_library(i2a_goal STATIC
   object_proposals.cpp
   point_image_render.cpp
   json_writer.cpp
+  colour_histogram.cpp
   anchor_pose_estimation.cpp
+  colour_split.cpp
   goal_stage.cpp
   goal_outputs.cpp
   consistency_monitor.cpp

@@ -7,12 +7,11 @@
 
 #include <opencv2/imgproc.hpp>
 
+#include "goal/colour_histogram.h"
 #include "goal/kd_tree.h"
 
 namespace i2a::goal {
 namespace {
-
-int bin_of(const Rgb8& c) { return (c[0] >> 4) * 256 + (c[1] >> 4) * 16 + (c[2] >> 4); }
 
 struct Score {
   double f = 0.0, precision = 0.0, recall = 0.0;
@@ -62,35 +61,15 @@ double fraction_within(const std::vector<Eigen::Vector3d>& source, const std::ve
 }  // namespace
 
 std::vector<uint8_t> anchor_colored(const std::vector<Rgb8>& observed_rgb, const std::vector<Rgb8>& cloud_rgb, double min_bin_fraction) {
-  // Histograms smoothed over the 27-bin neighbourhood (lighting differs
-  // between the photo and the imagined image), as fractions of each set.
-  const auto smoothed = [](const std::vector<Rgb8>& colors) {
-    std::vector<double> h(4096, 0.0), out(4096, 0.0);
-    for (const Rgb8& c : colors) h[static_cast<size_t>(bin_of(c))] += 1.0;
-    const double n = std::max<double>(1.0, static_cast<double>(colors.size()));
-    for (int r = 0; r < 16; ++r)
-      for (int g = 0; g < 16; ++g)
-        for (int b = 0; b < 16; ++b) {
-          double sum = 0.0;
-          for (int dr = -1; dr <= 1; ++dr)
-            for (int dg = -1; dg <= 1; ++dg)
-              for (int db = -1; db <= 1; ++db) {
-                const int R = r + dr, G = g + dg, B = b + db;
-                if (R >= 0 && G >= 0 && B >= 0 && R < 16 && G < 16 && B < 16) sum += h[static_cast<size_t>(R * 256 + G * 16 + B)];
-              }
-          out[static_cast<size_t>(r * 256 + g * 16 + b)] = sum / n;
-        }
-    return out;
-  };
-  const std::vector<double> ho = smoothed(observed_rgb), hc = smoothed(cloud_rgb);
+  const SmoothedHistogram ho(observed_rgb), hc(cloud_rgb);
   // A colour is the anchor's when the anchor shows it at least as often as
   // the foreground does: a colour the anchor has only a little of (white
   // keys on a red phone) but the foreground has a lot of (the white
   // handset) belongs to the action object.
   std::vector<uint8_t> out(cloud_rgb.size());
   for (size_t i = 0; i < cloud_rgb.size(); ++i) {
-    const size_t b = static_cast<size_t>(bin_of(cloud_rgb[i]));
-    out[i] = ho[b] >= min_bin_fraction && ho[b] >= hc[b] ? 1 : 0;
+    const double o = ho.share(cloud_rgb[i]);
+    out[i] = o >= min_bin_fraction && o >= hc.share(cloud_rgb[i]) ? 1 : 0;
   }
   return out;
 }

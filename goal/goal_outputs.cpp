@@ -162,6 +162,23 @@ std::string goal_report_json(const GoalInputs& in, const GoalResult& r, const Go
   j.key("method").value("correspondence-free: centroid + principal-axes + SO(3)-grid hypotheses, trimmed ICP with Kabsch / point-to-plane steps");
   j.key("fit");
   fit(j, r.t_obj_fit);
+  j.key("target").begin_object();
+  j.key("what").value("posed foreground minus its anchor part: colour-separated anchor points and points carved by the anchor's silhouette");
+  j.key("points").value(r.target_points);
+  j.key("carved_by_silhouette").value(r.target_carved);
+  j.key("removed_by_colour").value(r.target_colour_removed);
+  j.end_object();
+  j.key("free_space").begin_object();
+  j.key("violation").value(r.t_obj_free_space_violation);
+  j.key("what").value("share of the moved action object shown in front of the goal view by more than the margin");
+  if (r.free_space_choice) {
+    j.key("replaced_best_registration").begin_object();
+    j.key("violation_before").value(r.free_space_choice->violation_before);
+    j.key("violation_after").value(r.free_space_choice->violation_after);
+    j.key("rotation_between_deg").value(r.free_space_choice->angle_deg);
+    j.end_object();
+  }
+  j.end_object();
   j.end_object();
 
   j.key("goal").begin_object();

@@ -6,11 +6,13 @@
 #include <chrono>
 #include <cmath>
 #include <memory>
+#include <optional>
 
 #include <opencv2/imgproc.hpp>
 
 #include "goal/anchor_pose_estimation.h"
-#include "goal/kd_tree.h"
+#include "goal/colour_histogram.h"
+#include "goal/colour_split.h"
 #include "goal/object_proposals.h"
 #include "goal/pixel_components.h"
 #include "goal/reconstruction_scale.h"
@@ -44,6 +46,50 @@ struct Prepared {
   std::vector<size_t> anchor_clean_pixels;  // eroded, no far plane, largest component
   PointCloud centred;                       // reconstruction centred on its box centre, unscaled
 };
+
+// The nearest observed anchor depth within `radius` pixels of (u, v), 0 when
+// there is none (the dilated rim of the silhouette).
+double anchor_surface_depth(const ScenePoints& s, const cv::Mat& anchor_mask, int u, int v, int radius) {
+  double best = 0.0;
+  for (int y = std::max(0, v - radius); y <= std::min(s.height - 1, v + radius); ++y) {
+    for (int x = std::max(0, u - radius); x <= std::min(s.width - 1, u + radius); ++x) {
+      const size_t i = static_cast<size_t>(y) * static_cast<size_t>(s.width) + static_cast<size_t>(x);
+      if (!anchor_mask.data[i] || !s.valid[i] || s.far[i]) continue;
+      const double z = s.cam[i].z();
+      if (best == 0.0 || z < best) best = z;
+    }
+  }
+  return best;
+}
+
+// A fragment fits anywhere (fitness 1) but covers little of the imagined
+// object: candidates are ranked by the harmonic mean of fitness and
+// overlap, weighted by colour agreement.
+double registration_rank(const RegistrationResult& r) {
+  const double f = r.fitness, ov = r.overlap;
+  return (f + ov > 0.0 ? 2.0 * f * ov / (f + ov) : 0.0) * r.color_agreement;
+}
+
+// Share of the moved object's points that project onto a filled pixel of
+// the goal view and lie more than `margin` in front of it (they would be
+// seen there, and are not).
+double free_space_violation(const std::vector<Eigen::Vector3d>& object_world, const RigidTransform& motion, const PointImage& goal,
+                            const GoalInputs& in, double margin) {
+  const int size = goal.depth.cols;
+  const Intrinsics k = in.intrinsics.scaled(static_cast<double>(size) / in.depth.cols);
+  const RigidTransform w2c = in.camera_to_world.inverse();
+  size_t seen = 0, in_front = 0;
+  for (const Eigen::Vector3d& w : object_world) {
+    const Eigen::Vector3d q = w2c.apply(motion.apply(w));
+    const std::optional<Eigen::Vector2i> px = k.project(q, size, goal.depth.rows);
+    if (!px) continue;
+    const float d = goal.depth.at<float>(px->y(), px->x());
+    if (!(d > 0.0f)) continue;
+    ++seen;
+    in_front += q.z() < static_cast<double>(d) - margin ? 1 : 0;
+  }
+  return seen ? static_cast<double>(in_front) / static_cast<double>(seen) : 0.0;
+}
 
 PointCloud scaled_model(const PointCloud& centred, double scale) {
   PointCloud m;
@@ -231,34 +277,52 @@ Result<GoalResult> run_goal_stage(const GoalInputs& in, const GoalOptions& optio
   }
   const PointCloud model = scaled_model(p.centred, out.scale);
 
-  // T_obj target: the posed foreground in the world frame, minus what the
-  // observed anchor explains (the anchor's visible surface), so that the
-  // action object cannot be matched onto the anchor.
-  std::vector<Eigen::Vector3d> anchor_world;
-  for (size_t i : p.anchor_pixels) anchor_world.push_back(s.world[i]);
-  const KdTree anchor_tree(anchor_world);
+  // T_obj target: the posed foreground in the world frame minus its anchor
+  // part, so that the action object cannot be matched onto the anchor. The
+  // anchor has not moved, so the initial view shows where it is: a posed
+  // point that projects inside the anchor's silhouette (dilated for pose
+  // error) and lies on or behind the observed anchor surface is the
+  // anchor's (its hidden back included) or hidden by it; so is, when the
+  // colours separate them, a point of the colour-separated anchor part.
+  // What the carving keeps lies in front of the anchor or outside its
+  // silhouette: the action object (a knife standing out of its block).
+  cv::Mat silhouette;
+  {
+    const int m = std::max(1, static_cast<int>(std::lround(options.silhouette_margin_px_at_1024 * s.width / 1024.0)));
+    cv::dilate(in.anchor_mask.mask, silhouette, cv::getStructuringElement(cv::MORPH_RECT, cv::Size(2 * m + 1, 2 * m + 1)));
+  }
+  // The observed anchor surface depth under the dilated silhouette: the
+  // nearest anchor depth in a small window (the dilated rim has none).
+  // Only colours the observed anchor shows at all are carved: an action
+  // object placed inside the anchor (a cup in a cup) is hidden by it but
+  // is not the anchor, and T_obj needs it.
+  std::vector<Rgb8> anchor_rgb;
+  for (size_t i : p.anchor_clean_pixels) anchor_rgb.push_back(s.rgb[i]);
+  const SmoothedHistogram anchor_colours(anchor_rgb);
+  constexpr double kMinAnchorShare = 0.002;
   std::vector<Eigen::Vector3d> target;
   std::vector<Rgb8> target_rgb;
-  const double excl2 = options.anchor_exclusion * options.anchor_exclusion;
+  size_t carved = 0, colour_removed = 0;
   for (size_t i = 0; i < model.size(); ++i) {
-    // With a colour-separated anchor part, that part is what is left out
-    // (an action object resting on the anchor is within any distance
-    // margin of it); otherwise, what lies on the observed anchor surface.
-    const Eigen::Vector3d w = in.camera_to_world.apply(out.anchor_pose.apply(model.points[i]));
-    bool keep;
-    if (color_part) {
-      keep = !anchor_part[i];
-    } else {
-      size_t idx;
-      double d2;
-      anchor_tree.nearest(w, &idx, &d2);
-      keep = d2 > excl2;
+    const Eigen::Vector3d q = out.anchor_pose.apply(model.points[i]);
+    if (options.target_colour_part && color_part && anchor_part[i]) {
+      ++colour_removed;
+      continue;
     }
-    if (keep) {
-      target.push_back(w);
-      target_rgb.push_back(model.colors[i]);
+    const std::optional<Eigen::Vector2i> px = in.intrinsics.project(q, s.width, s.height);
+    if (px && silhouette.at<uint8_t>(px->y(), px->x()) && anchor_colours.share(model.colors[i]) >= kMinAnchorShare) {
+      const double surface = anchor_surface_depth(s, in.anchor_mask.mask, px->x(), px->y(), 3);
+      if (!(surface > 0.0) || q.z() >= surface - options.anchor_exclusion) {
+        ++carved;
+        continue;
+      }
     }
+    target.push_back(in.camera_to_world.apply(q));
+    target_rgb.push_back(model.colors[i]);
   }
+  out.target_points = target.size();
+  out.target_carved = carved;
+  out.target_colour_removed = colour_removed;
   if (target.size() < 10) return Status::error("goal: the posed foreground has no points away from the anchor; it cannot hold the action object");
 
   RegistrationOptions ro;
@@ -293,6 +357,7 @@ Result<GoalResult> run_goal_stage(const GoalInputs& in, const GoalOptions& optio
     return o;
   };
   std::vector<Eigen::Vector3d> action_points;
+  std::vector<size_t> registered_pixels;  // the source of t_fit
   RegistrationResult t_fit;
   out.action_mask_given = in.action_mask.has_value();
   if (in.action_mask) {
@@ -306,6 +371,7 @@ Result<GoalResult> run_goal_stage(const GoalInputs& in, const GoalOptions& optio
     Result<RegistrationResult> r = register_clouds(action_points, target, with_colors(pixels));
     if (!r.is_ok()) return Status::error("goal: T_obj registration failed: " + r.status().message());
     t_fit = r.value();
+    registered_pixels = pixels;
     out.action_mask = in.action_mask->mask.clone();
   } else {
     PlaneFitOptions po;
@@ -324,36 +390,12 @@ Result<GoalResult> run_goal_stage(const GoalInputs& in, const GoalOptions& optio
     // colours the imagined action object shows at least as often as the
     // proposal does (anchor_colored() with the roles swapped).
     std::vector<ObjectProposal> tries;
+    ColourSplitOptions split;
+    split.min_pixels = static_cast<size_t>(std::max(10.0, ProposalOptions{}.min_pixels_at_256 * static_cast<double>(s.width) * s.height / (256.0 * 256.0)));
     for (size_t c = 0; c < props.candidates.size() && c < options.max_candidates; ++c) {
-      const ObjectProposal& prop = props.candidates[c];
-      tries.push_back(prop);
-      const std::vector<Rgb8> prop_rgb = pixel_colors(prop.pixels);
-      const std::vector<uint8_t> alike = anchor_colored(target_rgb, prop_rgb, 0.002);
-      std::vector<uint8_t> sel(s.valid.size(), 0);
-      size_t n_alike = 0;
-      for (size_t k = 0; k < prop.pixels.size(); ++k) {
-        sel[prop.pixels[k]] = alike[k];
-        n_alike += alike[k];
-      }
-      if (n_alike == prop.pixels.size() || n_alike < 10) continue;
-      std::vector<std::vector<size_t>> parts = pixel_components(s, sel, 0.01);
-      size_t best = 0;
-      for (size_t k = 1; k < parts.size(); ++k) {
-        if (parts[k].size() > parts[best].size()) best = k;
-      }
-      const ProposalOptions popt;
-      const size_t min_pixels = static_cast<size_t>(std::max(10.0, popt.min_pixels_at_256 * static_cast<double>(s.width) * s.height / (256.0 * 256.0)));
-      if (parts.empty() || parts[best].size() < min_pixels) continue;
-      ObjectProposal sub;
-      sub.pixels = parts[best];
-      Eigen::Vector3d centroid = Eigen::Vector3d::Zero();
-      for (size_t i : sub.pixels) {
-        centroid += s.world[i];
-        sub.height = std::max(sub.height, plane.value().plane.signed_distance(s.world[i]));
-      }
-      sub.centroid = centroid / static_cast<double>(sub.pixels.size());
-      sub.colour_split = true;
-      tries.push_back(std::move(sub));
+      tries.push_back(props.candidates[c]);
+      std::optional<ObjectProposal> part = split_by_colour(s, props.candidates[c], target_rgb, plane.value().plane, split);
+      if (part) tries.push_back(std::move(*part));
     }
     double best_fit = -1.0;
     for (size_t c = 0; c < tries.size(); ++c) {
@@ -368,19 +410,21 @@ Result<GoalResult> run_goal_stage(const GoalInputs& in, const GoalOptions& optio
       if (r.is_ok()) {
         cs.registered = true;
         cs.fit = RegistrationSummary::from(r.value());
-        // A fragment fits anywhere (fitness 1) but covers little of the
-        // imagined object: rank by the harmonic mean of fitness and overlap,
-        // weighted by colour agreement.
-        const double f = r.value().fitness, ov = r.value().overlap;
-        const double rank = (f + ov > 0.0 ? 2.0 * f * ov / (f + ov) : 0.0) * r.value().color_agreement;
+        const double rank = registration_rank(r.value());
         cs.rank = rank;
         if (rank > best_fit) {
           best_fit = rank;
           out.chosen_candidate = static_cast<int>(c);
           t_fit = r.value();
-          action_points = pts;
-          out.action_pixels = prop.pixels.size();
-          out.action_mask = proposal_mask(s, prop);
+          registered_pixels = prop.pixels;
+          // The whole object (a part grown by colour) sets the mask and the
+          // centroid; the part is what was registered.
+          const std::vector<size_t>& object = prop.object_pixels.empty() ? prop.pixels : prop.object_pixels;
+          action_points = world_points(object);
+          out.action_pixels = object.size();
+          ObjectProposal whole;
+          whole.pixels = object;
+          out.action_mask = proposal_mask(s, whole);
         }
       } else {
         cs.error = r.status().message();
@@ -392,14 +436,49 @@ Result<GoalResult> run_goal_stage(const GoalInputs& in, const GoalOptions& optio
                            " tried: " + out.candidates.front().error + "); pass --action-mask");
     }
   }
+  // The goal view (it does not depend on T_obj) says where there is free
+  // space: the whole initial object moved by T_obj should not show in front
+  // of what the goal view shows. Registration alone cannot tell a knife's
+  // handle from its twin turned end over end, when the imagined goal hides
+  // the blade in the block; the blade sticking out into free space can.
+  const auto ta = Clock::now();
+  I2A_RETURN_IF_ERROR(assemble(p, model, in, out.anchor_pose, out.action_mask, options, &out));
+  out.seconds_assembly = seconds_since(ta);
+  const auto violation = [&](const RigidTransform& motion) {
+    return free_space_violation(action_points, motion, out.goal_image, in, options.free_space_margin);
+  };
+  out.t_obj_free_space_violation = violation(t_fit.transform);
+  if (options.free_space_check) {
+    const double rank0 = registration_rank(t_fit);
+    for (const RegistrationResult::Alternative& alt : t_fit.alternatives) {
+      if (alt.relative_rank < options.free_space_min_relative_rank) continue;
+      if (violation(alt.transform) > out.t_obj_free_space_violation - options.free_space_min_gain) continue;
+      // Polish the alternative as the winner was, from it alone.
+      RegistrationOptions o = with_colors(registered_pixels);
+      o.try_identity = false;
+      o.try_principal_axes = false;
+      o.rotation_grid = 0;
+      o.shift_hypotheses = false;
+      o.initial_guesses = {alt.transform};
+      Result<RegistrationResult> r = register_clouds(world_points(registered_pixels), target, o);
+      if (!r.is_ok() || registration_rank(r.value()) < options.free_space_min_relative_rank * rank0) continue;
+      const double v = violation(r.value().transform);
+      if (v > out.t_obj_free_space_violation - options.free_space_min_gain) continue;
+      FreeSpaceChoice choice;
+      choice.violation_before = out.t_obj_free_space_violation;
+      choice.violation_after = v;
+      choice.angle_deg = rotation_angle_between(r.value().transform.R, t_fit.transform.R) * 180.0 / M_PI;
+      out.free_space_choice = choice;
+      out.t_obj_free_space_violation = v;
+      t_fit = r.value();
+      break;
+    }
+  }
   out.action_points = action_points.size();
   out.t_obj_fit = RegistrationSummary::from(t_fit);
   out.t_obj_origin = t_fit.transform;
   out.initial_centroid = compute_centroid(action_points);
   out.t_obj = to_centroid_convention(t_fit.transform, out.initial_centroid);
-
-  const auto ta = Clock::now();
-  I2A_RETURN_IF_ERROR(assemble(p, model, in, out.anchor_pose, out.action_mask, options, &out));
   out.seconds_assembly = seconds_since(ta);
   out.seconds_total = seconds_since(t0);
   return out;

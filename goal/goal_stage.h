@@ -62,13 +62,29 @@ struct GoalOptions {
   bool clean_anchor = true;        // erode the anchor mask 1 px, drop far pixels, keep the largest component
   double anchor_inlier = 0.01;     // metres, registration threshold for the anchor pose
   double object_inlier = 0.01;     // metres, registration threshold for T_obj
-  double anchor_exclusion = 0.015; // foreground points this close to the observed anchor are not T_obj targets
+  double anchor_exclusion = 0.015; // T_obj target: posed points in the anchor's silhouette and not this far in front of its surface are the anchor's
+  double silhouette_margin_px_at_1024 = 3.0;  // the anchor silhouette's dilation for that test (pose error), pixels at 1024
+  bool target_colour_part = true;  // also leave the colour-separated anchor part out of the T_obj target
   size_t max_candidates = 4;       // action-object proposals tried
   int background_margin = 1;       // pixels: masks are dilated by this before removal from the background
   bool use_color = true;           // rank registration hypotheses by colour agreement too
   bool search_scale = true;        // estimated pose: search the scale around the release's rule
   size_t max_anchor_points = 8000; // observed anchor points used for the pose (strided)
   double color_tolerance = 80.0;   // RGB Euclidean distance (0..441)
+  // Free-space check of T_obj: among registration poses ranked within
+  // free_space_min_relative_rank of the best, take one whose moved object
+  // shows in front of the goal view (by more than free_space_margin) at
+  // least free_space_min_gain less often.
+  bool free_space_check = true;
+  double free_space_margin = 0.02;
+  double free_space_min_relative_rank = 0.9;
+  double free_space_min_gain = 0.1;
+};
+
+// When the free-space check replaced the registration's best pose.
+struct FreeSpaceChoice {
+  double violation_before = 0.0, violation_after = 0.0;
+  double angle_deg = 0.0;          // between the two poses
 };
 
 struct RegistrationSummary {
@@ -112,6 +128,9 @@ struct GoalResult {
   Eigen::Vector3d anchor_obb_extent = Eigen::Vector3d::Zero(), cloud_aabb_extent = Eigen::Vector3d::Zero();
   size_t anchor_pixels = 0, anchor_points = 0, anchor_points_clean = 0;
   size_t action_pixels = 0, action_points = 0;
+  double t_obj_free_space_violation = 0.0;  // share of the moved object in front of the goal view
+  std::optional<FreeSpaceChoice> free_space_choice;
+  size_t target_points = 0, target_carved = 0, target_colour_removed = 0;  // T_obj target: kept, carved by the silhouette, removed by colour
   size_t background_points = 0, object_points = 0;
   std::optional<PlaneFit> table;
   std::vector<CandidateSummary> candidates;

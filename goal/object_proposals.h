@@ -43,7 +43,8 @@ struct ObjectProposal {
   Eigen::Vector3d centroid = Eigen::Vector3d::Zero();  // world
   double height = 0.0;          // max height above the table, metres
   bool touches_top = false;
-  bool colour_split = false;    // a colour-selected part of a proposal (goal_stage.cpp)
+  bool colour_split = false;    // a colour-selected part of a proposal (colour_split.h)
+  std::vector<size_t> object_pixels;  // the whole object when it is more than `pixels` (the registered part); empty = the same
 };
 
 struct ProposalResult {

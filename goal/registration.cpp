@@ -358,9 +358,13 @@ Result<RegistrationResult> register_clouds(const std::vector<Eigen::Vector3d>& s
     const double ang = rotation_angle_between(cands[k].t.R, cands[0].t.R);
     const double dt = (cands[k].t.apply(ps.centroid) - cands[0].t.apply(ps.centroid)).norm();
     if (ang > 5.0 * M_PI / 180.0 || dt > 5.0 * options.inlier_distance) {
-      out.runner_up_fitness = cands[k].m.rank / std::max(cands[0].m.rank, 1e-12);
-      out.runner_up_angle = ang;
-      break;
+      const double rel = cands[k].m.rank / std::max(cands[0].m.rank, 1e-12);
+      if (out.alternatives.empty()) {
+        out.runner_up_fitness = rel;
+        out.runner_up_angle = ang;
+      }
+      out.alternatives.push_back({cands[k].t, rel, ang});
+      if (out.alternatives.size() >= 4) break;
     }
   }
   // Overlap: fraction of target points (strided subset) with a point of the

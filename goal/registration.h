@@ -84,6 +84,16 @@ struct RegistrationResult {
   double color_agreement = 1.0; // fraction of inliers whose colours agree (1 when no colours given)
   double runner_up_fitness = 0.0;      // relative rank score of the best hypothesis ending at a different pose (1 = as good)
   double runner_up_angle = 0.0;        // its rotation distance from the winner, radians
+  // Distinct poses the search also converged to (best first, at most 4),
+  // each with its rank relative to the winner's; not polished. A caller
+  // with evidence the clouds lack (what the goal view shows of free space)
+  // can choose among near-equal ones.
+  struct Alternative {
+    RigidTransform transform;
+    double relative_rank = 0.0;
+    double angle = 0.0;  // from the winner, radians
+  };
+  std::vector<Alternative> alternatives;
 };
 
 Result<RegistrationResult> register_clouds(const std::vector<Eigen::Vector3d>& source, const std::vector<Eigen::Vector3d>& target,
