@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 // GCC 12 reports a false "potential null pointer dereference" inside
 // std::vector::resize when inlined from nanoflann's buildIndex(); the
@@ -30,9 +31,12 @@ struct BoundedNearest {
   bool full() const { return true; }
   double worstDist() const { return best; }
   bool addPoint(double d2, size_t i) {
-    // nanoflann only offers points strictly nearer than worstDist().
-    best = d2;
-    index = i;
+    // nanoflann reads worstDist() once per leaf, so within a leaf it may
+    // offer a point farther than one it offered just before: keep the best.
+    if (d2 < best) {
+      best = d2;
+      index = i;
+    }
     return true;
   }
 };
@@ -99,7 +103,9 @@ void KdTree::knn(const Eigen::Vector3d& q, size_t k, std::vector<size_t>* out) c
 void KdTree::radius(const Eigen::Vector3d& q, double r, std::vector<std::pair<size_t, double>>* out) const {
   out->clear();
   nanoflann::SearchParams params(32, 0.0f, false);
-  impl_->tree.radiusSearch(q.data(), r * r, *out, params);
+  // nanoflann keeps points strictly inside; the next double up makes the
+  // bound inclusive, as documented.
+  impl_->tree.radiusSearch(q.data(), std::nextafter(r * r, std::numeric_limits<double>::infinity()), *out, params);
   std::sort(out->begin(), out->end());
 }
 

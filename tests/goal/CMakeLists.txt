@@ -4,7 +4,7 @@ i2a_add_gtest(goal_io_test
   SOURCES ply_io_test.cpp matrix_text_test.cpp camera_test.cpp depth_image_test.cpp mask_image_test.cpp
   LIBS i2a_goal PkgConfig::XXHASH)
 i2a_add_gtest(goal_geometry_test
-  SOURCES kabsch_test.cpp point_image_render_test.cpp consistency_monitor_test.cpp scene_test.cpp
+  SOURCES kabsch_test.cpp kd_tree_test.cpp point_image_render_test.cpp consistency_monitor_test.cpp scene_test.cpp
   LIBS i2a_goal)
 i2a_add_gtest(goal_registration_test
   SOURCES registration_test.cpp

@@ -1,0 +1,94 @@
+// The exact nearest-neighbour search against brute force: unbounded and
+// bounded queries, k-th distance, k-NN and radius search. The bounded query
+// once returned an in-bound point that was not the nearest (nanoflann offers
+// points within a leaf against a bound read once per leaf).
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <limits>
+
+#include "goal/kd_tree.h"
+#include "goal/random.h"
+
+namespace i2a::goal {
+namespace {
+
+// Points on a noisy spherical shell (radius 0.1 m): leaves hold points at
+// similar distances from a query near the shell, where a sloppy bounded
+// search goes wrong.
+std::vector<Eigen::Vector3d> shell(uint64_t seed, size_t n) {
+  SplitMix64 rng(seed);
+  std::vector<Eigen::Vector3d> p(n);
+  for (auto& q : p) {
+    Eigen::Vector3d d(rng.normal(), rng.normal(), rng.normal());
+    q = d.normalized() * (0.1 + 0.001 * rng.normal());
+  }
+  return p;
+}
+
+double brute_nearest(const std::vector<Eigen::Vector3d>& pts, const Eigen::Vector3d& q, size_t* index) {
+  double best = std::numeric_limits<double>::infinity();
+  for (size_t i = 0; i < pts.size(); ++i) {
+    const double d2 = (pts[i] - q).squaredNorm();
+    if (d2 < best) {
+      best = d2;
+      *index = i;
+    }
+  }
+  return best;
+}
+
+TEST(KdTree, BoundedAndUnboundedNearestAgreeWithBruteForce) {
+  const std::vector<Eigen::Vector3d> pts = shell(7, 20000);
+  const KdTree tree(pts);
+  SplitMix64 rng(99);
+  const double bound = 0.004, bound2 = bound * bound;
+  int in_bound = 0;
+  for (int k = 0; k < 5000; ++k) {
+    const Eigen::Vector3d dir = Eigen::Vector3d(rng.normal(), rng.normal(), rng.normal()).normalized();
+    const Eigen::Vector3d q = dir * (0.1 + 0.004 * (rng.uniform() - 0.5));
+    size_t bi = 0;
+    const double bd2 = brute_nearest(pts, q, &bi);
+    size_t ti = 0;
+    double td2 = 0;
+    tree.nearest(q, &ti, &td2);
+    ASSERT_EQ(td2, bd2) << "unbounded query " << k;
+    size_t wi = 0;
+    double wd2 = 0;
+    const bool found = tree.nearest_within(q, bound2, &wi, &wd2);
+    ASSERT_EQ(found, bd2 < bound2) << "bounded query " << k;
+    if (found) {
+      ++in_bound;
+      ASSERT_EQ(wd2, bd2) << "bounded query " << k << " returned a point that is not the nearest";
+      ASSERT_EQ((pts[wi] - q).squaredNorm(), wd2);
+    }
+  }
+  EXPECT_GT(in_bound, 4000);  // the test exercises the bounded path
+}
+
+TEST(KdTree, KnnKthDistanceAndRadiusAgreeWithBruteForce) {
+  const std::vector<Eigen::Vector3d> pts = shell(3, 3000);
+  const KdTree tree(pts);
+  SplitMix64 rng(5);
+  for (int k = 0; k < 200; ++k) {
+    const Eigen::Vector3d q(0.12 * (rng.uniform() - 0.5), 0.12 * (rng.uniform() - 0.5), 0.12 * (rng.uniform() - 0.5));
+    std::vector<std::pair<double, size_t>> all;
+    for (size_t i = 0; i < pts.size(); ++i) all.emplace_back((pts[i] - q).squaredNorm(), i);
+    std::sort(all.begin(), all.end());
+    std::vector<size_t> knn;
+    tree.knn(q, 8, &knn);
+    ASSERT_EQ(knn.size(), 8u);
+    for (size_t j = 0; j < 8; ++j) EXPECT_EQ((pts[knn[j]] - q).squaredNorm(), all[j].first) << "query " << k << " rank " << j;
+    EXPECT_NEAR(tree.kth_distance(q, 5), std::sqrt(all[4].first), 1e-15);
+    const double r = std::sqrt(all[20].first);
+    std::vector<std::pair<size_t, double>> within;
+    tree.radius(q, r, &within);
+    size_t expected = 0;
+    for (const auto& a : all) expected += a.first <= r * r ? 1 : 0;
+    EXPECT_EQ(within.size(), expected);
+    for (size_t j = 1; j < within.size(); ++j) EXPECT_LT(within[j - 1].first, within[j].first);
+  }
+}
+
+}  // namespace
+}  // namespace i2a::goal
