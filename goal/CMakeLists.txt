@@ -13,6 +13,7 @@ add_library(i2a_goal STATIC
   mask_image.cpp
   kd_tree.cpp
   nearest_grid.cpp
+  radius_grid.cpp
   kabsch.cpp
   target_normals.cpp
   trimmed_icp.cpp

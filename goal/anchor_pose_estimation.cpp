@@ -106,7 +106,8 @@ Result<AnchorPoseEstimate> estimate_anchor_pose(const std::vector<Eigen::Vector3
   const auto run = [&](double scale, bool fast) -> Result<RegistrationResult> {
     std::vector<Eigen::Vector3d> scaled(part.size());
     for (size_t i = 0; i < part.size(); ++i) scaled[i] = part[i] * scale;
-    RegistrationOptions ro;
+    // Off the real-time path: more thorough than the defaults.
+    RegistrationOptions ro = RegistrationOptions::thorough();
     if (have_best) {
       const Eigen::Vector3d lands = best_pose.apply(obs_centroid) * (scale / best_pose_scale);
       ro.initial_guesses.push_back(RigidTransform{best_pose.R, lands - best_pose.R * obs_centroid});
@@ -117,12 +118,6 @@ Result<AnchorPoseEstimate> estimate_anchor_pose(const std::vector<Eigen::Vector3
     ro.source_colors = &observed_rgb;
     ro.target_colors = &part_rgb;
     ro.color_tolerance = options.color_tolerance;
-    // Off the real-time path: a finer grid and more survivors than the
-    // defaults, which are sized for the 100 ms registration budget.
-    ro.grid_cells = 64;
-    ro.keep_hypotheses = 12;
-    ro.refine_hypotheses = 4;
-    ro.fine_points = 4000;
     if (fast) {
       ro.rotation_grid = 64;
       ro.fine_points = 1500;

@@ -325,14 +325,10 @@ Result<GoalResult> run_goal_stage(const GoalInputs& in, const GoalOptions& optio
   out.target_colour_removed = colour_removed;
   if (target.size() < 10) return Status::error("goal: the posed foreground has no points away from the anchor; it cannot hold the action object");
 
-  RegistrationOptions ro;
+  // Once per episode, before execution: more thorough than the defaults.
+  RegistrationOptions ro = RegistrationOptions::thorough();
   ro.inlier_distance = options.object_inlier;
   ro.threads = options.threads;
-  // Once per episode, before execution: more thorough than the defaults.
-  ro.grid_cells = 64;
-  ro.keep_hypotheses = 12;
-  ro.refine_hypotheses = 4;
-  ro.fine_points = 4000;
   const auto world_points = [&s](const std::vector<size_t>& pixels) {
     std::vector<Eigen::Vector3d> pts;
     pts.reserve(pixels.size());

@@ -15,6 +15,7 @@
 #include "goal/nearest_grid.h"
 #include "goal/parallel_for.h"
 #include "goal/point_cloud.h"
+#include "goal/radius_grid.h"
 #include "goal/target_normals.h"
 #include "goal/trimmed_icp.h"
 
@@ -227,7 +228,14 @@ Result<RegistrationResult> register_clouds(const std::vector<Eigen::Vector3d>& s
   // depends on the thread count, never a result.
   std::unique_ptr<KdTree> tree_ptr;
   JoinOnExit builder;
-  if (threads >= 2) builder.thread = std::thread([&] { tree_ptr = std::make_unique<KdTree>(target); });
+  // With them, the exact fixed-radius grid every score uses (same answers
+  // as the tree's bounded queries, several times faster).
+  std::unique_ptr<RadiusGrid> scorer_ptr;
+  const auto build_exact = [&] {
+    tree_ptr = std::make_unique<KdTree>(target);
+    scorer_ptr = std::make_unique<RadiusGrid>(target, options.inlier_distance, tree_ptr.get());
+  };
+  if (threads >= 2) builder.thread = std::thread(build_exact);
   const NearestGrid grid(target, options.grid_cells);
   // Source subsets, all drawn from the points that are not isolated: sparse
   // clutter (sensor outliers) is dropped before any fitting; dense clutter
@@ -285,7 +293,7 @@ Result<RegistrationResult> register_clouds(const std::vector<Eigen::Vector3d>& s
   std::vector<Candidate> cands(hyps.size());
   IcpOptions quick = search;
   quick.max_iterations = std::max(1, options.screen_iterations / 2);
-  const std::vector<size_t> tiny = pick(std::max<size_t>(options.coarse_points / 2, 16));
+  const std::vector<size_t> tiny = pick(std::max<size_t>(options.quick_points, 16));
   parallel_tasks(hyps.size(), threads, [&](size_t h) {
     const IcpResult r = trimmed_icp(source, &tiny, grid, hyps[h], quick);
     cands[h] = {static_cast<int>(h), r.transform, score(source, &tiny, grid, r.transform, grid_inlier, 1, colors)};
@@ -302,8 +310,9 @@ Result<RegistrationResult> register_clouds(const std::vector<Eigen::Vector3d>& s
   keep_distinct(&cands, std::max<size_t>(1, options.keep_hypotheses), nms_angle, 2.0 * grid_inlier, ps.centroid);
 
   if (builder.thread.joinable()) builder.thread.join();
-  else tree_ptr = std::make_unique<KdTree>(target);
+  else build_exact();
   const KdTree& tree = *tree_ptr;
+  const RadiusGrid& scorer = *scorer_ptr;
 
   // Survivors converge on the grid, then are ranked exactly.
   IcpOptions converge = search;
@@ -311,7 +320,7 @@ Result<RegistrationResult> register_clouds(const std::vector<Eigen::Vector3d>& s
   parallel_tasks(cands.size(), threads, [&](size_t k) {
     const IcpResult r = trimmed_icp(source, &mid, grid, cands[k].t, converge);
     cands[k].t = r.transform;
-    cands[k].m = score(source, &mid, tree, cands[k].t, options.inlier_distance, 1, colors);
+    cands[k].m = score(source, &mid, scorer, cands[k].t, options.inlier_distance, 1, colors);
   });
   std::sort(cands.begin(), cands.end(), better);
   keep_distinct(&cands, cands.size(), nms_angle, 2.0 * options.inlier_distance, ps.centroid);
@@ -333,7 +342,7 @@ Result<RegistrationResult> register_clouds(const std::vector<Eigen::Vector3d>& s
     if (options.point_to_plane) mine.normals = &normals;
     const IcpResult r = trimmed_icp(source, &mid, tree, cands[k].t, mine);
     cands[k].t = r.transform;
-    cands[k].m = score(source, &mid, tree, cands[k].t, options.inlier_distance, 1, colors);
+    cands[k].m = score(source, &mid, scorer, cands[k].t, options.inlier_distance, 1, colors);
   });
   std::sort(cands.begin(), cands.begin() + static_cast<std::ptrdiff_t>(refine_n), better);
   IcpOptions polish = refine;
@@ -350,7 +359,7 @@ Result<RegistrationResult> register_clouds(const std::vector<Eigen::Vector3d>& s
   out.transform.R = orthonormalize(out.transform.R);
   out.hypotheses = static_cast<int>(hyps.size());
   out.chosen_hypothesis = cands[0].id;
-  const Metrics full = score(source, nullptr, tree, out.transform, options.inlier_distance, threads, colors);
+  const Metrics full = score(source, nullptr, scorer, out.transform, options.inlier_distance, threads, colors);
   out.fitness = full.fitness;
   out.rmse = full.rmse;
   out.color_agreement = full.color_agreement;
@@ -373,10 +382,10 @@ Result<RegistrationResult> register_clouds(const std::vector<Eigen::Vector3d>& s
   {
     std::vector<Eigen::Vector3d> moved(fine.size());
     for (size_t i = 0; i < fine.size(); ++i) moved[i] = out.transform.apply(source[fine[i]]);
-    const KdTree src_tree(moved);
+    const RadiusGrid src_grid(moved, 2.0 * options.inlier_distance);
     std::vector<size_t> idx;
     std::vector<double> d2;
-    nearest_all(src_tree, target, &target_sub, Eigen::Matrix3d::Identity(), Eigen::Vector3d::Zero(), threads, &idx, &d2,
+    nearest_all(src_grid, target, &target_sub, Eigen::Matrix3d::Identity(), Eigen::Vector3d::Zero(), threads, &idx, &d2,
                 2.0 * options.inlier_distance);
     const double in2 = 4.0 * options.inlier_distance * options.inlier_distance;
     size_t count = 0;

@@ -39,6 +39,7 @@ namespace i2a::goal {
 struct RegistrationOptions {
   double inlier_distance = 0.005;  // metres; scoring threshold
   double min_fitness = 0.3;        // below: failure
+  size_t quick_points = 50;        // source subset for the first look at every hypothesis
   size_t coarse_points = 200;      // source subset for hypothesis screening
   size_t mid_points = 600;         // source subset for converging and ranking survivors
   size_t fine_points = 3000;       // source subset for the final polish
@@ -72,6 +73,19 @@ struct RegistrationOptions {
   const std::vector<Rgb8>* target_colors = nullptr;
   double color_tolerance = 80.0;
   int threads = 1;
+
+  // Settings for work done once per episode, off the real-time path (the
+  // anchor pose, T_obj): a finer grid, more survivors and points than the
+  // defaults, which are sized for the 100 ms registration budget.
+  static RegistrationOptions thorough() {
+    RegistrationOptions o;
+    o.quick_points = 100;
+    o.grid_cells = 64;
+    o.keep_hypotheses = 12;
+    o.refine_hypotheses = 4;
+    o.fine_points = 4000;
+    return o;
+  }
 };
 
 struct RegistrationResult {

@@ -69,11 +69,14 @@ IcpResult trimmed_icp(const std::vector<Eigen::Vector3d>& source, const std::vec
   const double bound = options.max_distance > 0.0 ? options.max_distance : options.search_bound;
   for (int it = 0; it < options.max_iterations; ++it) {
     nearest_all(target, source, subset, res.transform.R, res.transform.t, options.threads, &nn_index, &nn_d2, bound);
-    // (distance, index) pairs sort by distance and break ties by index.
-    for (size_t i = 0; i < n; ++i) order[i] = {nn_d2[i], i};
-    std::sort(order.begin(), order.end());
-    size_t usable = n;
-    while (usable > 0 && !(order[usable - 1].first <= cap2 && std::isfinite(order[usable - 1].first))) --usable;
+    // (distance, index) pairs sort by distance and break ties by index;
+    // pairs beyond the cap (or without a neighbour within the bound) are
+    // never used, so only the usable ones are sorted.
+    size_t usable = 0;
+    for (size_t i = 0; i < n; ++i) {
+      if (nn_d2[i] <= cap2 && std::isfinite(nn_d2[i])) order[usable++] = {nn_d2[i], i};
+    }
+    std::sort(order.begin(), order.begin() + static_cast<std::ptrdiff_t>(usable));
     if (usable < 3) break;
     size_t k = usable;
     if (options.fixed_fraction > 0.0) {

@@ -8,6 +8,7 @@
 #include <limits>
 
 #include "goal/kd_tree.h"
+#include "goal/radius_grid.h"
 #include "goal/random.h"
 
 namespace i2a::goal {
@@ -88,6 +89,70 @@ TEST(KdTree, KnnKthDistanceAndRadiusAgreeWithBruteForce) {
     EXPECT_EQ(within.size(), expected);
     for (size_t j = 1; j < within.size(); ++j) EXPECT_LT(within[j - 1].first, within[j].first);
   }
+}
+
+TEST(RadiusGrid, AgreesWithBruteForceWithinItsRadius) {
+  const std::vector<Eigen::Vector3d> pts = shell(11, 20000);
+  const KdTree tree(pts);
+  const double r = 0.004;
+  const RadiusGrid grid(pts, r, &tree);
+  SplitMix64 rng(12);
+  int found = 0;
+  for (int k = 0; k < 5000; ++k) {
+    // Near the shell, inside it, and far outside the points' box.
+    const double scale = k % 5 == 0 ? 3.0 * rng.uniform() : 0.1 + 0.01 * (rng.uniform() - 0.5);
+    const Eigen::Vector3d q = Eigen::Vector3d(rng.normal(), rng.normal(), rng.normal()).normalized() * scale;
+    size_t bi = 0;
+    const double bd2 = brute_nearest(pts, q, &bi);
+    for (const double bound : {r, 0.5 * r}) {
+      size_t gi = 0;
+      double gd2 = 0.0;
+      const bool hit = grid.nearest_within(q, bound * bound, &gi, &gd2);
+      ASSERT_EQ(hit, bd2 < bound * bound) << "query " << k << " bound " << bound;
+      if (hit) {
+        ASSERT_EQ(gd2, bd2) << "query " << k;
+        ASSERT_EQ(gi, bi) << "query " << k;
+        found += bound == r;
+      }
+    }
+  }
+  EXPECT_GT(found, 2000);
+  // Larger bounds and unbounded queries are the fallback's.
+  size_t gi = 0, ti = 0;
+  double gd2 = 0.0, td2 = 0.0;
+  ASSERT_TRUE(grid.nearest_within(Eigen::Vector3d(0.0, 0.0, 0.13), 0.05 * 0.05, &gi, &gd2));
+  ASSERT_TRUE(tree.nearest_within(Eigen::Vector3d(0.0, 0.0, 0.13), 0.05 * 0.05, &ti, &td2));
+  EXPECT_EQ(gi, ti);
+  grid.nearest(Eigen::Vector3d(0.3, 0.0, 0.0), &gi, &gd2);
+  tree.nearest(Eigen::Vector3d(0.3, 0.0, 0.0), &ti, &td2);
+  EXPECT_EQ(gi, ti);
+  // Non-finite queries find nothing.
+  EXPECT_FALSE(grid.nearest_within(Eigen::Vector3d(std::nan(""), 0.0, 0.0), r * r, &gi, &gd2));
+}
+
+TEST(RadiusGrid, HugeCloudsGetLargerCellsAndStayExact) {
+  // 1 km across at a 1 mm radius would be 10^18 cells: the cells grow.
+  std::vector<Eigen::Vector3d> pts = shell(4, 2000);
+  pts.push_back(Eigen::Vector3d(1000.0, 1000.0, 1000.0));
+  pts.push_back(Eigen::Vector3d(-1000.0, -1000.0, -1000.0));
+  const RadiusGrid grid(pts, 0.001);
+  EXPECT_GT(grid.cell_size(), 0.001);
+  SplitMix64 rng(8);
+  for (int k = 0; k < 500; ++k) {
+    const Eigen::Vector3d q = pts[static_cast<size_t>(k) * 3] + Eigen::Vector3d(rng.normal(), rng.normal(), rng.normal()) * 0.0005;
+    size_t bi = 0, gi = 0;
+    double gd2 = 0.0;
+    const double bd2 = brute_nearest(pts, q, &bi);
+    const bool hit = grid.nearest_within(q, 1e-6, &gi, &gd2);
+    ASSERT_EQ(hit, bd2 < 1e-6);
+    if (hit) {
+      EXPECT_EQ(gi, bi);
+    }
+  }
+  size_t gi = 0;
+  double gd2 = 0.0;
+  EXPECT_TRUE(grid.nearest_within(Eigen::Vector3d(1000.0, 1000.0, 1000.0005), 1e-6, &gi, &gd2));
+  EXPECT_EQ(gi, pts.size() - 2);
 }
 
 }  // namespace

@@ -1,0 +1,112 @@
+#include "goal/radius_grid.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdlib>
+#include <limits>
+
+namespace i2a::goal {
+
+RadiusGrid::RadiusGrid(const std::vector<Eigen::Vector3d>& points, double radius, const NearestSearch* fallback)
+    : points_(&points), fallback_(fallback), radius_(radius) {
+  if (!(radius > 0.0) || !std::isfinite(radius)) std::abort();  // programming error: callers pass a validated positive bound
+  Eigen::Vector3d lo = Eigen::Vector3d::Zero(), hi = Eigen::Vector3d::Zero();
+  if (!points.empty()) {
+    lo = hi = points[0];
+    for (const Eigen::Vector3d& p : points) {
+      lo = lo.cwiseMin(p);
+      hi = hi.cwiseMax(p);
+    }
+  }
+  const Eigen::Vector3d extent = hi - lo;
+  cell_ = radius;
+  const auto cells_for = [&](double cell) {
+    const double n = (std::floor(extent.x() / cell) + 1.0) * (std::floor(extent.y() / cell) + 1.0) * (std::floor(extent.z() / cell) + 1.0);
+    return n;
+  };
+  while (cells_for(cell_) > static_cast<double>(kMaxCells)) cell_ *= 1.25;
+  inv_cell_ = 1.0 / cell_;
+  origin_ = lo;
+  nx_ = static_cast<int64_t>(std::floor(extent.x() * inv_cell_)) + 1;
+  ny_ = static_cast<int64_t>(std::floor(extent.y() * inv_cell_)) + 1;
+  nz_ = static_cast<int64_t>(std::floor(extent.z() * inv_cell_)) + 1;
+  const auto cell_of = [&](const Eigen::Vector3d& p) {
+    const Eigen::Vector3d c = (p - origin_) * inv_cell_;
+    const int64_t ix = std::clamp<int64_t>(static_cast<int64_t>(c.x()), 0, nx_ - 1);
+    const int64_t iy = std::clamp<int64_t>(static_cast<int64_t>(c.y()), 0, ny_ - 1);
+    const int64_t iz = std::clamp<int64_t>(static_cast<int64_t>(c.z()), 0, nz_ - 1);
+    return static_cast<size_t>((ix * ny_ + iy) * nz_ + iz);
+  };
+  // Counting sort, stable in point index.
+  start_.assign(static_cast<size_t>(nx_ * ny_ * nz_) + 1, 0);
+  std::vector<uint32_t> cell(points.size());
+  for (size_t i = 0; i < points.size(); ++i) {
+    cell[i] = static_cast<uint32_t>(cell_of(points[i]));
+    ++start_[cell[i] + 1];
+  }
+  for (size_t k = 1; k < start_.size(); ++k) start_[k] += start_[k - 1];
+  std::vector<uint32_t> fill(start_.begin(), start_.end() - 1);
+  sorted_.resize(points.size());
+  for (size_t i = 0; i < points.size(); ++i) {
+    const Eigen::Vector3d& p = points[i];
+    sorted_[fill[cell[i]]++] = {p.x(), p.y(), p.z(), static_cast<uint32_t>(i)};
+  }
+}
+
+void RadiusGrid::nearest(const Eigen::Vector3d& q, size_t* index, double* squared_distance) const {
+  if (fallback_ == nullptr) std::abort();  // programming error: unbounded query without a fallback
+  fallback_->nearest(q, index, squared_distance);
+}
+
+bool RadiusGrid::nearest_within(const Eigen::Vector3d& q, double max_squared_distance, size_t* index, double* squared_distance) const {
+  if (max_squared_distance > radius_ * radius_) {
+    if (fallback_ == nullptr) std::abort();  // programming error: bound beyond the grid without a fallback
+    return fallback_->nearest_within(q, max_squared_distance, index, squared_distance);
+  }
+  if (sorted_.empty()) return false;
+  const Eigen::Vector3d c = (q - origin_) * inv_cell_;
+  // A query more than a cell outside the points' box has no point within
+  // the bound (this also keeps the cell arithmetic in range, NaN included).
+  if (!(c.x() >= -1.0 && c.y() >= -1.0 && c.z() >= -1.0 && c.x() < static_cast<double>(nx_ + 1) && c.y() < static_cast<double>(ny_ + 1) &&
+        c.z() < static_cast<double>(nz_ + 1))) {
+    return false;
+  }
+  // Points are clamped into the border cells, so border cells are searched
+  // whenever the query is within a cell of them.
+  const auto range = [](double v, int64_t n, int64_t* lo, int64_t* hi) {
+    const int64_t i = static_cast<int64_t>(std::floor(v));
+    *lo = std::max<int64_t>(0, i - 1);
+    *hi = std::min<int64_t>(n - 1, i + 1);
+  };
+  int64_t x0, x1, y0, y1, z0, z1;
+  range(c.x(), nx_, &x0, &x1);
+  range(c.y(), ny_, &y0, &y1);
+  range(c.z(), nz_, &z0, &z1);
+  double best = max_squared_distance;
+  uint32_t best_index = std::numeric_limits<uint32_t>::max();
+  bool found = false;
+  for (int64_t x = x0; x <= x1; ++x) {
+    for (int64_t y = y0; y <= y1; ++y) {
+      const size_t column = static_cast<size_t>((x * ny_ + y) * nz_);
+      const uint32_t b = start_[column + static_cast<size_t>(z0)], e = start_[column + static_cast<size_t>(z1) + 1];
+      for (uint32_t k = b; k < e; ++k) {
+        const Entry& p = sorted_[k];
+        const double dx = q.x() - p.x, dy = q.y() - p.y, dz = q.z() - p.z;
+        const double d2 = dx * dx + dy * dy + dz * dz;
+        // Strictly within the bound, as the interface says; ties go to the
+        // lowest index whatever the cell order.
+        if (d2 < best || (found && d2 == best && p.index < best_index)) {
+          best = d2;
+          best_index = p.index;
+          found = true;
+        }
+      }
+    }
+  }
+  if (!found) return false;
+  *index = best_index;
+  *squared_distance = best;
+  return true;
+}
+
+}  // namespace i2a::goal

@@ -1,0 +1,55 @@
+// RadiusGrid: exact nearest neighbour within a fixed radius, in constant
+// time. Registration scores every candidate pose by bounded queries (is
+// there a target point within the inlier distance?); a KD-tree answers
+// those in O(log n) with scattered memory reads. Here the points are
+// counting-sorted into a dense grid of cells at least the radius wide, so
+// the answer lies in the 3x3x3 cells around the query's, and the three
+// cells of each z-column are contiguous: nine contiguous runs per query.
+//
+// Exact: among the points strictly within the bound, the nearest; ties go
+// to the lowest index. The grid has at most kMaxCells cells (cells grow
+// beyond the radius for very large clouds: still exact, only slower).
+// Bounds larger than the radius, and unbounded queries, go to `fallback`
+// (which must then be given). Immutable after construction; safe to query
+// from several threads. Deterministic.
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "goal/nearest_search.h"
+
+namespace i2a::goal {
+
+class RadiusGrid final : public NearestSearch {
+ public:
+  static constexpr int64_t kMaxCells = int64_t{1} << 22;
+
+  RadiusGrid(const std::vector<Eigen::Vector3d>& points, double radius, const NearestSearch* fallback = nullptr);
+
+  size_t size() const override { return points_->size(); }
+  const std::vector<Eigen::Vector3d>& points() const override { return *points_; }
+  double radius() const { return radius_; }
+  double cell_size() const { return cell_; }
+  // Unbounded: the fallback's answer (aborts without a fallback: a
+  // programming error, not an input error).
+  void nearest(const Eigen::Vector3d& q, size_t* index, double* squared_distance) const override;
+  bool nearest_within(const Eigen::Vector3d& q, double max_squared_distance, size_t* index, double* squared_distance) const override;
+
+ private:
+  struct Entry {
+    double x, y, z;
+    uint32_t index;
+  };
+  const std::vector<Eigen::Vector3d>* points_;
+  const NearestSearch* fallback_;
+  double radius_ = 0.0, cell_ = 0.0, inv_cell_ = 0.0;
+  Eigen::Vector3d origin_ = Eigen::Vector3d::Zero();
+  int64_t nx_ = 0, ny_ = 0, nz_ = 0;
+  std::vector<uint32_t> start_;  // per cell (x-major, z fastest), + 1 sentinel
+  std::vector<Entry> sorted_;    // points by cell, by index within a cell
+};
+
+}  // namespace i2a::goal
