@@ -12,6 +12,8 @@
 // (anchor pose and action mask estimated).
 #include <gtest/gtest.h>
 
+#include <algorithm>
+
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -296,10 +298,39 @@ TEST(GoalCli, WritesAllOutputsOrNone) {
 
 // --- the shared RLBench tasks -------------------------------------------------
 
+// Where each task's action object is in the initial scene and where the
+// imagined goal puts it (world frame, metres): centroids of the action
+// object's observed points, before and after T_obj. Read off this stage's
+// outputs after each was checked by eye (initial view with the action mask,
+// goal view with the moved object drawn in; docs/goal.md); to the nearest
+// centimetre, so a wrong object (the knife block's wire stand instead of the
+// knife: 29 cm away) or a wrong destination fails the test. stack_cups is
+// the one the stage gets wrong: the imagined action object is the blue cup,
+// hidden behind the pink one in the initial view; the stage takes the pink
+// cup. Its row records what the stage does, and is not counted as right.
+struct ExpectedMotion {
+  const char* task;
+  Eigen::Vector3d from, to;
+  bool right;
+};
+
+const std::vector<ExpectedMotion>& expected_motions() {
+  static const std::vector<ExpectedMotion> k = {
+      {"phone_on_base", {0.23, -0.09, 0.80}, {0.27, 0.13, 0.84}, true},
+      {"place_cups", {0.50, 0.03, 0.80}, {0.30, -0.30, 0.85}, true},
+      {"put_knife_in_knife_block", {0.26, -0.04, 0.78}, {0.27, 0.28, 0.88}, true},
+      {"put_plate_in_colored_dish_rack", {0.14, -0.14, 0.81}, {0.39, -0.10, 0.92}, true},
+      {"put_toilet_roll_on_stand", {0.25, 0.03, 0.92}, {0.01, -0.21, 0.93}, true},
+      {"stack_cups", {0.34, -0.08, 0.84}, {0.24, -0.01, 0.81}, false},
+      {"stack_wine", {0.37, -0.34, 0.87}, {0.31, 0.18, 0.85}, true},
+  };
+  return k;
+}
+
 TEST(GoalStage, SevenRlbenchTasksFromTheSharedDataAlone) {
   const std::string dir = testing::rlbench_dir();
   if (dir.empty()) GTEST_SKIP() << "shared RLBench data not found (set I2A_SHARED_DIR to the shared folder)";
-  int produced = 0, agreeing = 0;
+  int produced = 0, agreeing = 0, placed = 0;
   for (const testing::RlbenchTask& t : testing::rlbench_tasks()) {
     GoalInputs in;
     in.rgb_bgr = cv::imread(dir + "/image/rgb/" + t.rgb + ".png", cv::IMREAD_COLOR);
@@ -343,16 +374,25 @@ TEST(GoalStage, SevenRlbenchTasksFromTheSharedDataAlone) {
     }
     const double frac = all ? static_cast<double>(on) / static_cast<double>(all) : 0.0;
     const double filled = static_cast<double>(g.goal_image.filled) / (256.0 * 256.0);
-    std::printf("%-32s filled %.3f  anchor fit %.3f  T_obj fit %.3f (colour %.2f)  rot %.1f deg  t %.3f m  on imagined object %.2f\n", t.task,
-                filled, g.anchor_fit.fitness, g.t_obj_fit.fitness, g.t_obj_fit.color_agreement, rotation_angle(g.t_obj.R) * 180 / M_PI,
-                g.t_obj.t.norm(), frac);
+    const auto e = std::find_if(expected_motions().begin(), expected_motions().end(), [&](const ExpectedMotion& x) { return x.task == std::string(t.task); });
+    ASSERT_NE(e, expected_motions().end()) << t.task;
+    const Eigen::Vector3d to = g.initial_centroid + g.t_obj.t;
+    const double from_err = (g.initial_centroid - e->from).norm(), to_err = (to - e->to).norm();
+    const bool as_checked = from_err < 0.03 && to_err < 0.03;
+    std::printf("%-32s filled %.3f  anchor fit %.3f  T_obj fit %.3f (colour %.2f)  rot %.1f deg  t %.3f m  on imagined object %.2f  "
+                "object %.3f m / destination %.3f m from the checked ones%s\n",
+                t.task, filled, g.anchor_fit.fitness, g.t_obj_fit.fitness, g.t_obj_fit.color_agreement, rotation_angle(g.t_obj.R) * 180 / M_PI,
+                g.t_obj.t.norm(), frac, from_err, to_err, e->right ? "" : " (known wrong)");
     EXPECT_GT(filled, 0.9) << t.task;
     agreeing += frac >= 0.5;
+    if (e->right) {
+      EXPECT_TRUE(as_checked) << t.task << ": the action object or its destination moved from the ones checked by eye";
+      placed += as_checked;
+    }
   }
   EXPECT_EQ(produced, 7);
-  // Measured: 5 of 7 (knife and plate fail, see docs/goal.md); a regression
-  // below that fails the test.
-  EXPECT_GE(agreeing, 5);
+  EXPECT_EQ(agreeing, 7);
+  std::printf("right (object and destination as checked by eye): %d of 7\n", placed);
 }
 
 }  // namespace
