@@ -179,6 +179,10 @@ std::string goal_report_json(const GoalInputs& in, const GoalResult& r, const Go
     j.end_object();
   }
   j.end_object();
+  j.key("doubtful").value(!r.t_obj_warnings.empty());
+  j.key("warnings").begin_array();
+  for (const std::string& w : r.t_obj_warnings) j.value(w);
+  j.end_array();
   j.end_object();
 
   j.key("goal").begin_object();

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <memory>
 #include <optional>
 
@@ -475,6 +476,19 @@ Result<GoalResult> run_goal_stage(const GoalInputs& in, const GoalOptions& optio
   out.t_obj_origin = t_fit.transform;
   out.initial_centroid = compute_centroid(action_points);
   out.t_obj = to_centroid_convention(t_fit.transform, out.initial_centroid);
+  // Evidence a user should see before trusting T_obj (stack_cups' hidden
+  // blue cup shows both).
+  char buf[200];
+  if (out.t_obj_fit.fitness < options.doubtful_fitness) {
+    std::snprintf(buf, sizeof buf, "only %.0f %% of the action object's points fit the imagined one (below %.0f %%)", 100.0 * out.t_obj_fit.fitness,
+                  100.0 * options.doubtful_fitness);
+    out.t_obj_warnings.emplace_back(buf);
+  }
+  if (out.t_obj_free_space_violation > options.doubtful_free_space) {
+    std::snprintf(buf, sizeof buf, "%.0f %% of the moved action object shows in front of the goal view (above %.0f %%)",
+                  100.0 * out.t_obj_free_space_violation, 100.0 * options.doubtful_free_space);
+    out.t_obj_warnings.emplace_back(buf);
+  }
   out.seconds_assembly = seconds_since(ta);
   out.seconds_total = seconds_since(t0);
   return out;

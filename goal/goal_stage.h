@@ -79,6 +79,10 @@ struct GoalOptions {
   double free_space_margin = 0.02;
   double free_space_min_relative_rank = 0.9;
   double free_space_min_gain = 0.1;
+  // T_obj is reported doubtful (a warning, not an error) when its fit or
+  // the free-space check is worse than these.
+  double doubtful_fitness = 0.8;
+  double doubtful_free_space = 0.15;
 };
 
 // When the free-space check replaced the registration's best pose.
@@ -130,6 +134,7 @@ struct GoalResult {
   size_t action_pixels = 0, action_points = 0;
   double t_obj_free_space_violation = 0.0;  // share of the moved object in front of the goal view
   std::optional<FreeSpaceChoice> free_space_choice;
+  std::vector<std::string> t_obj_warnings;  // why T_obj is doubtful; empty = no reason found
   size_t target_points = 0, target_carved = 0, target_colour_removed = 0;  // T_obj target: kept, carved by the silhouette, removed by colour
   size_t background_points = 0, object_points = 0;
   std::optional<PlaneFit> table;

@@ -385,6 +385,8 @@ TEST(GoalStage, SevenRlbenchTasksFromTheSharedDataAlone) {
                 g.t_obj.t.norm(), frac, from_err, to_err, e->right ? "" : " (known wrong)");
     EXPECT_GT(filled, 0.9) << t.task;
     agreeing += frac >= 0.5;
+    // The doubt warnings flag the wrong one and only it.
+    EXPECT_EQ(!g.t_obj_warnings.empty(), !e->right) << t.task << ": T_obj doubtful = " << !g.t_obj_warnings.empty();
     if (e->right) {
       EXPECT_TRUE(as_checked) << t.task << ": the action object or its destination moved from the ones checked by eye";
       placed += as_checked;

@@ -223,6 +223,7 @@ int goal_main(int argc, char** argv) {
   const std::string report = goal_report_json(in, r, prov, consistency);
   if (Status st = write_goal_outputs(opt["--out"], r, report); !st.is_ok()) return fail(st.message());
 
+  for (const std::string& w : r.t_obj_warnings) std::fprintf(stderr, "i2a goal: warning: T_obj is doubtful: %s\n", w.c_str());
   std::printf("t_obj (centroid convention, world):\n%s", format_matrix4(r.t_obj.matrix()).c_str());
   std::printf("t_obj fit: inlier fraction %.3f, rmse %.4f m, overlap %.3f\n", r.t_obj_fit.fitness, r.t_obj_fit.rmse, r.t_obj_fit.overlap);
   std::printf("estimated: %s%s%s\n", r.anchor_pose_given ? "" : "anchor_pose ", r.action_mask_given ? "" : "action_mask",
