@@ -10,13 +10,14 @@ namespace i2a::goal {
 RadiusGrid::RadiusGrid(const std::vector<Eigen::Vector3d>& points, double radius, const NearestSearch* fallback)
     : points_(&points), fallback_(fallback), radius_(radius) {
   if (!(radius > 0.0) || !std::isfinite(radius)) std::abort();  // programming error: callers pass a validated positive bound
+  // Non-finite points are left out: they are no query's neighbour.
   Eigen::Vector3d lo = Eigen::Vector3d::Zero(), hi = Eigen::Vector3d::Zero();
-  if (!points.empty()) {
-    lo = hi = points[0];
-    for (const Eigen::Vector3d& p : points) {
-      lo = lo.cwiseMin(p);
-      hi = hi.cwiseMax(p);
-    }
+  bool any = false;
+  for (const Eigen::Vector3d& p : points) {
+    if (!p.allFinite()) continue;
+    lo = any ? lo.cwiseMin(p) : p;
+    hi = any ? hi.cwiseMax(p) : p;
+    any = true;
   }
   const Eigen::Vector3d extent = hi - lo;
   cell_ = radius;
@@ -39,15 +40,20 @@ RadiusGrid::RadiusGrid(const std::vector<Eigen::Vector3d>& points, double radius
   };
   // Counting sort, stable in point index.
   start_.assign(static_cast<size_t>(nx_ * ny_ * nz_) + 1, 0);
-  std::vector<uint32_t> cell(points.size());
+  constexpr uint32_t kSkip = std::numeric_limits<uint32_t>::max();
+  std::vector<uint32_t> cell(points.size(), kSkip);
+  size_t kept = 0;
   for (size_t i = 0; i < points.size(); ++i) {
+    if (!points[i].allFinite()) continue;
     cell[i] = static_cast<uint32_t>(cell_of(points[i]));
     ++start_[cell[i] + 1];
+    ++kept;
   }
   for (size_t k = 1; k < start_.size(); ++k) start_[k] += start_[k - 1];
   std::vector<uint32_t> fill(start_.begin(), start_.end() - 1);
-  sorted_.resize(points.size());
+  sorted_.resize(kept);
   for (size_t i = 0; i < points.size(); ++i) {
+    if (cell[i] == kSkip) continue;
     const Eigen::Vector3d& p = points[i];
     sorted_[fill[cell[i]]++] = {p.x(), p.y(), p.z(), static_cast<uint32_t>(i)};
   }

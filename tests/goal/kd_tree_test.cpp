@@ -126,8 +126,14 @@ TEST(RadiusGrid, AgreesWithBruteForceWithinItsRadius) {
   grid.nearest(Eigen::Vector3d(0.3, 0.0, 0.0), &gi, &gd2);
   tree.nearest(Eigen::Vector3d(0.3, 0.0, 0.0), &ti, &td2);
   EXPECT_EQ(gi, ti);
-  // Non-finite queries find nothing.
+  // Non-finite queries find nothing; non-finite points are nobody's neighbour.
   EXPECT_FALSE(grid.nearest_within(Eigen::Vector3d(std::nan(""), 0.0, 0.0), r * r, &gi, &gd2));
+  std::vector<Eigen::Vector3d> with_nan = {Eigen::Vector3d(std::nan(""), 0.0, 0.0), Eigen::Vector3d(0.0, 0.0, 0.0),
+                                           Eigen::Vector3d(std::numeric_limits<double>::infinity(), 0.0, 0.0)};
+  const RadiusGrid g2(with_nan, r);
+  ASSERT_TRUE(g2.nearest_within(Eigen::Vector3d(0.001, 0.0, 0.0), r * r, &gi, &gd2));
+  EXPECT_EQ(gi, 1u);
+  EXPECT_FALSE(g2.nearest_within(Eigen::Vector3d(0.01, 0.0, 0.0), r * r, &gi, &gd2));
 }
 
 TEST(RadiusGrid, HugeCloudsGetLargerCellsAndStayExact) {
