@@ -103,6 +103,8 @@ Result<AnchorPoseEstimate> estimate_anchor_pose(const std::vector<Eigen::Vector3
   bool have_best = false;
   RigidTransform best_pose;
   double best_pose_scale = 0.0, best_pose_f = -1.0;
+  bool seed_only = false;
+  double observed_low = 0.0;  // register from the seed pose alone (the support check)
   const auto run = [&](double scale, bool fast) -> Result<RegistrationResult> {
     std::vector<Eigen::Vector3d> scaled(part.size());
     for (size_t i = 0; i < part.size(); ++i) scaled[i] = part[i] * scale;
@@ -122,6 +124,12 @@ Result<AnchorPoseEstimate> estimate_anchor_pose(const std::vector<Eigen::Vector3
       ro.rotation_grid = 64;
       ro.fine_points = 1500;
       ro.fine_iterations = 10;
+    }
+    if (seed_only) {
+      ro.try_identity = false;
+      ro.try_principal_axes = false;
+      ro.rotation_grid = 0;
+      ro.shift_hypotheses = false;
     }
     return register_clouds(observed, scaled, ro);
   };
@@ -186,6 +194,73 @@ Result<AnchorPoseEstimate> estimate_anchor_pose(const std::vector<Eigen::Vector3
     std::snprintf(buf, sizeof buf, "anchor pose: no pose fits: best scale %.4g gives inlier fraction %.3f (< %.2f) within %.3g m", best_scale,
                   s.recall, options.min_fitness, options.inlier_distance);
     return Status::error(buf);
+  }
+  // Support check: the posed foreground should stand where the observed
+  // anchor stands. A nearly symmetric anchor (a cup) fits its observation
+  // upside down too, slid along its axis; then either the foreground sinks
+  // into the table, or the anchor part floats above the observed anchor's
+  // lowest points (stack_cups: 3.6 cm, the imagined blue cup under the red
+  // one). Heights are along the table's normal; "lowest" is the 1st
+  // percentile, robust to stray points.
+  const auto below = [&](const RigidTransform& pose) {
+    size_t n = 0;
+    for (const Eigen::Vector3d& m : centred_cloud.points) {
+      n += options.support_camera->signed_distance(pose.apply(m * best_scale)) < -options.support_margin ? 1 : 0;
+    }
+    return static_cast<double>(n) / static_cast<double>(std::max<size_t>(centred_cloud.size(), 1));
+  };
+  const auto low_height = [&](std::vector<double> h) {
+    const size_t at = h.size() / 100;
+    std::nth_element(h.begin(), h.begin() + static_cast<std::ptrdiff_t>(at), h.end());
+    return h[at];
+  };
+  const auto lift = [&](const RigidTransform& pose) {
+    std::vector<double> hm(part.size());
+    for (size_t i = 0; i < part.size(); ++i) hm[i] = options.support_camera->signed_distance(pose.apply(part[i] * best_scale));
+    return low_height(std::move(hm)) - observed_low;
+  };
+  if (options.support_camera) {
+    std::vector<double> ho(observed.size());
+    for (size_t i = 0; i < observed.size(); ++i) ho[i] = options.support_camera->signed_distance(observed[i]);
+    observed_low = low_height(std::move(ho));
+    est.below_support = below(fit.transform.inverse());
+    est.lift = lift(fit.transform.inverse());
+  }
+  const auto improves = [&](double b, double l) {
+    if (b > est.below_support + 0.02 || l > options.support_max_lift) return false;
+    return (est.below_support > options.support_min_gain && b <= est.below_support - options.support_min_gain) ||
+           (est.lift > options.support_max_lift && l <= 0.5 * options.support_max_lift);
+  };
+  if (options.support_camera && (est.below_support > options.support_min_gain || est.lift > options.support_max_lift)) {
+    for (const RegistrationResult::Alternative& alt : fit.alternatives) {
+      if (alt.relative_rank < options.support_min_relative_f) continue;
+      if (!improves(below(alt.transform.inverse()), lift(alt.transform.inverse()))) continue;
+      // Re-run from the alternative alone, scored as the others were.
+      have_best = true;
+      best_pose = alt.transform;
+      best_pose_scale = best_scale;
+      best_pose_f = 2.0;  // keep evaluate() from overwriting the seed
+      seed_only = true;
+      RegistrationResult f;
+      const Score sc = evaluate(best_scale, false, &f);
+      seed_only = false;
+      if (sc.f < options.support_min_relative_f * s.f || sc.recall < options.min_fitness) continue;
+      const double b = below(f.transform.inverse()), l = lift(f.transform.inverse());
+      if (!improves(b, l)) continue;
+      est.support_replaced = true;
+      est.below_support_before = est.below_support;
+      est.lift_before = est.lift;
+      est.support_angle_deg = rotation_angle_between(f.transform.R, fit.transform.R) * 180.0 / M_PI;
+      est.below_support = b;
+      est.lift = l;
+      est.scale = best_scale;
+      est.fit = f;
+      est.pose = f.transform.inverse();
+      est.f_score = sc.f;
+      est.precision = sc.precision;
+      est.recall = sc.recall;
+      return est;
+    }
   }
   est.scale = best_scale;
   est.fit = fit;

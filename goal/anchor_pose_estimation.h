@@ -23,6 +23,8 @@
 // best F is refined with the full registration settings.
 #pragma once
 
+#include <optional>
+
 #include <cstdint>
 #include <vector>
 
@@ -32,6 +34,7 @@
 #include "goal/camera.h"
 #include "goal/point_cloud.h"
 #include "goal/registration.h"
+#include "goal/support_plane.h"
 #include "goal/rigid_transform.h"
 
 namespace i2a::goal {
@@ -44,6 +47,18 @@ struct AnchorPoseOptions {
   double min_fitness = 0.3;         // of the observed anchor, at the chosen scale
   double recall_fraction = 0.75;    // recall is counted within this fraction of inlier_distance
   bool search_scale = true;
+  // The support (table) plane in the camera frame, when known. The imagined
+  // arrangement stands where the observed anchor stands: when the best pose
+  // sinks more than support_min_gain of the whole posed foreground (anchor
+  // and action object) more than support_margin below the table, or lifts
+  // the anchor part's lowest points more than support_max_lift above the
+  // observed anchor's, a near-equal alternative pose (a cup end over end)
+  // that does neither is taken instead.
+  std::optional<Plane> support_camera;
+  double support_margin = 0.01;
+  double support_min_gain = 0.1;
+  double support_max_lift = 0.02;
+  double support_min_relative_f = 0.9;
   int threads = 2;
 };
 
@@ -57,6 +72,10 @@ struct AnchorPoseEstimate {
   size_t anchor_part_points = 0;
   bool used_color_part = false;
   std::vector<std::pair<double, double>> sweep;  // (scale, F) tried
+  double below_support = 0.0;     // share of the posed foreground below the support plane (0 without one)
+  double lift = 0.0;              // the posed anchor part's lowest points above the observed anchor's, metres
+  bool support_replaced = false;  // the support check replaced the best-scoring pose
+  double below_support_before = 0.0, lift_before = 0.0, support_angle_deg = 0.0;
 };
 
 // observed: anchor points (camera frame) and their colours; centred_cloud:

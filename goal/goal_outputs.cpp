@@ -109,6 +109,17 @@ std::string goal_report_json(const GoalInputs& in, const GoalResult& r, const Go
     j.key("fit");
     fit(j, r.anchor_fit);
     j.key("silhouette_precision").value(r.anchor_silhouette_precision);
+    j.key("below_table_fraction").value(r.anchor_below_support);
+    j.key("lift_above_observed_m").value(r.anchor_lift);
+    if (r.anchor_support_choice) {
+      j.key("replaced_best_pose_by_support_check").begin_object();
+      j.key("below_table_before").value(r.anchor_support_choice->violation_before);
+      j.key("below_table_after").value(r.anchor_support_choice->violation_after);
+      j.key("lift_before_m").value(r.anchor_lift_before);
+      j.key("lift_after_m").value(r.anchor_lift);
+      j.key("rotation_between_deg").value(r.anchor_support_choice->angle_deg);
+      j.end_object();
+    }
     j.key("anchor_part_points").value(r.anchor_part_points);
   }
   j.end_object();

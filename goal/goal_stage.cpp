@@ -238,6 +238,16 @@ Result<GoalResult> run_goal_stage(const GoalInputs& in, const GoalOptions& optio
   const Prepared& p = prepared.value();
   const ScenePoints& s = p.scene;
 
+  // The table: where the proposals stand, and what the posed foreground
+  // must not sink into. Fitted whether or not the action mask is given; a
+  // scene without one is an error only where a proposal needs it.
+  PlaneFitOptions po;
+  po.seed = options.seed;
+  std::vector<uint8_t> exclude(s.valid.size(), 0);
+  for (size_t i : p.anchor_pixels) exclude[i] = 1;
+  const Result<PlaneFit> plane = fit_support_plane(s, &exclude, po);
+  if (plane.is_ok()) out.table = plane.value();
+
   // Anchor pose (and scale): given, or estimated (anchor_pose_estimation.h).
   out.anchor_pose_given = in.anchor_pose.has_value();
   std::vector<uint8_t> anchor_part(p.centred.size(), 0);
@@ -264,6 +274,14 @@ Result<GoalResult> run_goal_stage(const GoalInputs& in, const GoalOptions& optio
     ao.color_tolerance = options.color_tolerance;
     ao.threads = options.threads;
     ao.search_scale = options.search_scale;
+    if (plane.is_ok() && options.support_check) {
+      // The plane in the camera frame: n_w . (R x + t) + d = 0.
+      const Plane& w = plane.value().plane;
+      Plane c;
+      c.normal = in.camera_to_world.R.transpose() * w.normal;
+      c.offset = w.normal.dot(in.camera_to_world.t) + w.offset;
+      ao.support_camera = c;
+    }
     Result<AnchorPoseEstimate> est = estimate_anchor_pose(obs, obs_rgb, p.centred, out.scale, in.anchor_mask.mask, in.intrinsics, ao);
     if (!est.is_ok()) return Status::error("goal: anchor pose estimation failed: " + est.status().message());
     out.anchor_pose = est.value().pose;
@@ -273,6 +291,12 @@ Result<GoalResult> run_goal_stage(const GoalInputs& in, const GoalOptions& optio
     out.scale_sweep = est.value().sweep;
     out.anchor_silhouette_precision = est.value().precision;
     out.anchor_part_points = est.value().anchor_part_points;
+    out.anchor_below_support = est.value().below_support;
+    out.anchor_lift = est.value().lift;
+    out.anchor_lift_before = est.value().lift_before;
+    if (est.value().support_replaced) {
+      out.anchor_support_choice = FreeSpaceChoice{est.value().below_support_before, est.value().below_support, est.value().support_angle_deg};
+    }
     color_part = est.value().used_color_part;
     anchor_part = est.value().anchor_part;
   }
@@ -371,13 +395,7 @@ Result<GoalResult> run_goal_stage(const GoalInputs& in, const GoalOptions& optio
     registered_pixels = pixels;
     out.action_mask = in.action_mask->mask.clone();
   } else {
-    PlaneFitOptions po;
-    po.seed = options.seed;
-    std::vector<uint8_t> exclude(s.valid.size(), 0);
-    for (size_t i : p.anchor_pixels) exclude[i] = 1;
-    Result<PlaneFit> plane = fit_support_plane(s, &exclude, po);
     if (!plane.is_ok()) return Status::error("goal: no action mask given and " + plane.status().message());
-    out.table = plane.value();
     const ProposalResult props = propose_objects(s, plane.value().plane, in.anchor_mask.mask, ProposalOptions{});
     if (props.candidates.empty()) {
       return Status::error("goal: no action mask given and no object found on the table besides the anchor and the robot; pass --action-mask");

@@ -75,6 +75,7 @@ struct GoalOptions {
   // free_space_min_relative_rank of the best, take one whose moved object
   // shows in front of the goal view (by more than free_space_margin) at
   // least free_space_min_gain less often.
+  bool support_check = true;       // estimated anchor pose: prefer poses that keep the foreground above the table (anchor_pose_estimation.h)
   bool free_space_check = true;
   double free_space_margin = 0.02;
   double free_space_min_relative_rank = 0.9;
@@ -132,6 +133,10 @@ struct GoalResult {
   Eigen::Vector3d anchor_obb_extent = Eigen::Vector3d::Zero(), cloud_aabb_extent = Eigen::Vector3d::Zero();
   size_t anchor_pixels = 0, anchor_points = 0, anchor_points_clean = 0;
   size_t action_pixels = 0, action_points = 0;
+  double anchor_below_support = 0.0;  // share of the posed foreground more than 1 cm below the table (estimated pose)
+  double anchor_lift = 0.0;            // the posed anchor part's lowest points above the observed anchor's, metres
+  std::optional<FreeSpaceChoice> anchor_support_choice;  // when the support check replaced the best-scoring anchor pose (below-table shares)
+  double anchor_lift_before = 0.0;     // with anchor_support_choice: the replaced pose's lift
   double t_obj_free_space_violation = 0.0;  // share of the moved object in front of the goal view
   std::optional<FreeSpaceChoice> free_space_choice;
   std::vector<std::string> t_obj_warnings;  // why T_obj is doubtful; empty = no reason found

@@ -304,25 +304,26 @@ TEST(GoalCli, WritesAllOutputsOrNone) {
 // outputs after each was checked by eye (initial view with the action mask,
 // goal view with the moved object drawn in; docs/goal.md); to the nearest
 // centimetre, so a wrong object (the knife block's wire stand instead of the
-// knife: 29 cm away) or a wrong destination fails the test. stack_cups is
-// the one the stage gets wrong: the imagined action object is the blue cup,
-// hidden behind the pink one in the initial view; the stage takes the pink
-// cup. Its row records what the stage does, and is not counted as right.
+// knife: 29 cm away) or a wrong destination (stack_cups' cup put inside the
+// red one, upside-down stack: 6 cm) fails the test. `doubtful` is whether
+// the stage warns about T_obj: only stack_cups, whose imagined blue cup is
+// mostly hidden inside the red one, so that only 70 % of the purple cup
+// fits it.
 struct ExpectedMotion {
   const char* task;
   Eigen::Vector3d from, to;
-  bool right;
+  bool doubtful;
 };
 
 const std::vector<ExpectedMotion>& expected_motions() {
   static const std::vector<ExpectedMotion> k = {
-      {"phone_on_base", {0.23, -0.09, 0.80}, {0.27, 0.13, 0.84}, true},
-      {"place_cups", {0.50, 0.03, 0.80}, {0.30, -0.30, 0.85}, true},
-      {"put_knife_in_knife_block", {0.26, -0.04, 0.78}, {0.27, 0.28, 0.88}, true},
-      {"put_plate_in_colored_dish_rack", {0.14, -0.14, 0.81}, {0.39, -0.10, 0.92}, true},
-      {"put_toilet_roll_on_stand", {0.25, 0.03, 0.92}, {0.01, -0.21, 0.93}, true},
-      {"stack_cups", {0.34, -0.08, 0.84}, {0.24, -0.01, 0.81}, false},
-      {"stack_wine", {0.37, -0.34, 0.87}, {0.31, 0.18, 0.85}, true},
+      {"phone_on_base", {0.23, -0.09, 0.80}, {0.27, 0.13, 0.84}, false},
+      {"place_cups", {0.50, 0.03, 0.80}, {0.30, -0.30, 0.85}, false},
+      {"put_knife_in_knife_block", {0.26, -0.04, 0.78}, {0.27, 0.28, 0.88}, false},
+      {"put_plate_in_colored_dish_rack", {0.14, -0.14, 0.81}, {0.39, -0.10, 0.92}, false},
+      {"put_toilet_roll_on_stand", {0.25, 0.03, 0.92}, {0.01, -0.21, 0.93}, false},
+      {"stack_cups", {0.34, -0.08, 0.84}, {0.25, 0.01, 0.86}, true},
+      {"stack_wine", {0.37, -0.34, 0.87}, {0.31, 0.18, 0.85}, false},
   };
   return k;
 }
@@ -382,19 +383,17 @@ TEST(GoalStage, SevenRlbenchTasksFromTheSharedDataAlone) {
     std::printf("%-32s filled %.3f  anchor fit %.3f  T_obj fit %.3f (colour %.2f)  rot %.1f deg  t %.3f m  on imagined object %.2f  "
                 "object %.3f m / destination %.3f m from the checked ones%s\n",
                 t.task, filled, g.anchor_fit.fitness, g.t_obj_fit.fitness, g.t_obj_fit.color_agreement, rotation_angle(g.t_obj.R) * 180 / M_PI,
-                g.t_obj.t.norm(), frac, from_err, to_err, e->right ? "" : " (known wrong)");
+                g.t_obj.t.norm(), frac, from_err, to_err, g.t_obj_warnings.empty() ? "" : "  (T_obj doubtful)");
     EXPECT_GT(filled, 0.9) << t.task;
     agreeing += frac >= 0.5;
-    // The doubt warnings flag the wrong one and only it.
-    EXPECT_EQ(!g.t_obj_warnings.empty(), !e->right) << t.task << ": T_obj doubtful = " << !g.t_obj_warnings.empty();
-    if (e->right) {
-      EXPECT_TRUE(as_checked) << t.task << ": the action object or its destination moved from the ones checked by eye";
-      placed += as_checked;
-    }
+    EXPECT_EQ(!g.t_obj_warnings.empty(), e->doubtful) << t.task;
+    EXPECT_TRUE(as_checked) << t.task << ": the action object or its destination moved from the ones checked by eye";
+    placed += as_checked;
   }
   EXPECT_EQ(produced, 7);
   EXPECT_EQ(agreeing, 7);
   std::printf("right (object and destination as checked by eye): %d of 7\n", placed);
+  EXPECT_EQ(placed, 7);
 }
 
 }  // namespace
