@@ -17,10 +17,16 @@
 //
 // Missing inputs are estimated and reported as such: the anchor pose by
 // registering the observed anchor points to the scaled foreground
-// (registration.h), the action object by geometric proposals
-// (object_proposals.h), the candidate that best fits the imagined
-// foreground being chosen. Every failure is an error value naming the
-// input; nothing is written by this module (see goal_outputs.h).
+// (anchor_pose_estimation.h; poses that sink the foreground into the table
+// or float the anchor are replaced by a standing alternative), the action
+// object by geometric proposals split by colour (object_proposals.h,
+// colour_split.h), the candidate that best fits the imagined foreground
+// being chosen. T_obj registers the action object to the posed foreground
+// minus what the anchor's silhouette carves away, and among near-equal
+// poses prefers one that keeps the object out of the goal view's free
+// space. Doubts (weak fit, object in free space) are reported as
+// warnings. Every failure is an error value naming the input; nothing is
+// written by this module (see goal_outputs.h). docs/goal.md has the why.
 #pragma once
 
 #include <optional>
