@@ -195,6 +195,15 @@ Result<AnchorPoseEstimate> estimate_anchor_pose(const std::vector<Eigen::Vector3
                   s.recall, options.min_fitness, options.inlier_distance);
     return Status::error(buf);
   }
+  const auto finish = [&](const RegistrationResult& chosen, const Score& score) {
+    est.scale = best_scale;
+    est.fit = chosen;
+    est.pose = chosen.transform.inverse();
+    est.f_score = score.f;
+    est.precision = score.precision;
+    est.recall = score.recall;
+    return est;
+  };
   // Support check: the posed foreground should stand where the observed
   // anchor stands. A nearly symmetric anchor (a cup) fits its observation
   // upside down too, slid along its axis; then either the foreground sinks
@@ -253,22 +262,10 @@ Result<AnchorPoseEstimate> estimate_anchor_pose(const std::vector<Eigen::Vector3
       est.support_angle_deg = rotation_angle_between(f.transform.R, fit.transform.R) * 180.0 / M_PI;
       est.below_support = b;
       est.lift = l;
-      est.scale = best_scale;
-      est.fit = f;
-      est.pose = f.transform.inverse();
-      est.f_score = sc.f;
-      est.precision = sc.precision;
-      est.recall = sc.recall;
-      return est;
+      return finish(f, sc);
     }
   }
-  est.scale = best_scale;
-  est.fit = fit;
-  est.pose = fit.transform.inverse();
-  est.f_score = s.f;
-  est.precision = s.precision;
-  est.recall = s.recall;
-  return est;
+  return finish(fit, s);
 }
 
 }  // namespace i2a::goal
