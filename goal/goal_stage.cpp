@@ -494,8 +494,9 @@ Result<GoalResult> run_goal_stage(const GoalInputs& in, const GoalOptions& optio
   out.t_obj_origin = t_fit.transform;
   out.initial_centroid = compute_centroid(action_points);
   out.t_obj = to_centroid_convention(t_fit.transform, out.initial_centroid);
-  // Evidence a user should see before trusting T_obj (stack_cups' hidden
-  // blue cup shows both).
+  // Evidence a user should see before trusting T_obj (stack_cups: the
+  // imagined cup is mostly hidden inside the other, 70 % of the real one
+  // fits it).
   char buf[200];
   if (out.t_obj_fit.fitness < options.doubtful_fitness) {
     std::snprintf(buf, sizeof buf, "only %.0f %% of the action object's points fit the imagined one (below %.0f %%)", 100.0 * out.t_obj_fit.fitness,
