@@ -125,12 +125,7 @@ Result<AnchorPoseEstimate> estimate_anchor_pose(const std::vector<Eigen::Vector3
       ro.fine_points = 1500;
       ro.fine_iterations = 10;
     }
-    if (seed_only) {
-      ro.try_identity = false;
-      ro.try_principal_axes = false;
-      ro.rotation_grid = 0;
-      ro.shift_hypotheses = false;
-    }
+    if (seed_only) ro.guesses_only();
     return register_clouds(observed, scaled, ro);
   };
   const auto evaluate = [&](double scale, bool fast, RegistrationResult* fit) -> Score {

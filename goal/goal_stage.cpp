@@ -470,10 +470,7 @@ Result<GoalResult> run_goal_stage(const GoalInputs& in, const GoalOptions& optio
       if (violation(alt.transform) > out.t_obj_free_space_violation - options.free_space_min_gain) continue;
       // Polish the alternative as the winner was, from it alone.
       RegistrationOptions o = with_colors(registered_pixels);
-      o.try_identity = false;
-      o.try_principal_axes = false;
-      o.rotation_grid = 0;
-      o.shift_hypotheses = false;
+      o.guesses_only();
       o.initial_guesses = {alt.transform};
       Result<RegistrationResult> r = register_clouds(world_points(registered_pixels), target, o);
       if (!r.is_ok() || registration_rank(r.value()) < options.free_space_min_relative_rank * rank0) continue;

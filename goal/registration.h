@@ -77,6 +77,16 @@ struct RegistrationOptions {
   // Settings for work done once per episode, off the real-time path (the
   // anchor pose, T_obj): a finer grid, more survivors and points than the
   // defaults, which are sized for the 100 ms registration budget.
+  // Drops the built-in hypotheses (identity, principal axes, SO(3) grid,
+  // shifts), so that only initial_guesses are tried: polishing a pose
+  // chosen by evidence the registration does not see.
+  void guesses_only() {
+    try_identity = false;
+    try_principal_axes = false;
+    rotation_grid = 0;
+    shift_hypotheses = false;
+  }
+
   static RegistrationOptions thorough() {
     RegistrationOptions o;
     o.quick_points = 100;
