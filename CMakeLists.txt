@@ -34,6 +34,12 @@ add_subdirectory(model_format)
 add_subdirectory(kernels)
 add_subdirectory(runtime)
 add_subdirectory(goal)
+# Robot-side parts, each a folder of its own; added once it has a CMakeLists.
+foreach(part robot motion safety control)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${part}/CMakeLists.txt)
+    add_subdirectory(${part})
+  endif()
+endforeach()
 add_subdirectory(targets)
 add_subdirectory(tools/i2a)
 

@@ -11,3 +11,12 @@ set_target_properties(i2a PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_D
 # Imagined-goal stage commands (goal/).
 target_sources(i2a PRIVATE goal_command.cpp register_command.cpp)
 target_link_libraries(i2a PRIVATE i2a_goal)
+
+# Collision check of action chunks (safety/): i2a check.
+target_sources(i2a PRIVATE check_command.cpp)
+
+# 1 kHz loop profiling (control/, targets/): i2a rt-bench.
+target_sources(i2a PRIVATE rt_bench_command.cpp)
+
+# Inference benchmark per stage (runtime/, kernels/): i2a bench.
+target_sources(i2a PRIVATE bench_command.cpp)

@@ -10,5 +10,8 @@ int synth_main(int argc, char** argv);     // i2a synth --config paper|small --s
 int infer_main(int argc, char** argv);     // i2a infer --policy POLICY --inputs DIR --out DIR [...]
 int goal_main(int argc, char** argv);      // i2a goal --rgb F --depth F ... --out DIR (imagined goal, T_obj)
 int register_main(int argc, char** argv);  // i2a register --source A.ply --target B.ply --out T.txt
+int check_main(int argc, char** argv);     // i2a check --scene CLOUD --q0 Q.txt --chunk CHUNK.npy [...]
+int rt_bench_main(int argc, char** argv);  // i2a rt-bench --duration S [--load] [--json FILE]
+int bench_main(int argc, char** argv);     // i2a bench [--policy POLICY] [--threads 1|2] [--json FILE]
 
 }  // namespace i2a::cli

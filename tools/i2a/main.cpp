@@ -17,6 +17,9 @@ constexpr Command kCommands[] = {
     {"infer", i2a::cli::infer_main, "run one inference: inputs dir -> output_trajectory.npy (--dump: intermediates)"},
     {"goal", i2a::cli::goal_main, "imagined goal: goal RGB / xyz point image, goal cloud and T_obj from a scene"},
     {"register", i2a::cli::register_main, "correspondence-free rigid registration of two PLY clouds"},
+    {"check", i2a::cli::check_main, "collision-check an action chunk against a scene before it moves"},
+    {"rt-bench", i2a::cli::rt_bench_main, "1 kHz loop wake-up latency next to cyclictest, with inference on the other core"},
+    {"bench", i2a::cli::bench_main, "per-stage inference timing, GFLOP/s and share of the measured peak"},
 };
 
 void usage() {
