@@ -1,0 +1,6 @@
+# i2a_motion: joint-space path geometry, jerk-limited time parameterisation
+# and the Franka joint limits (pure, fixed-size functions). See docs/control.md.
+add_library(i2a_motion STATIC
+  joint_path.cpp)
+target_include_directories(i2a_motion PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(i2a_motion PUBLIC i2a_common PRIVATE i2a_warnings)
