@@ -246,8 +246,9 @@ bool CanArm::cycle(const CanArmCommand& command, CanArmState* state) {
 }
 
 void CanArm::drain_replies(int64_t deadline_ns) {
+  // One answer per motor is expected; whatever they say no longer matters.
   BusFrame frame;
-  while (transport_->receive(&frame, deadline_ns) == RxOutcome::kFrame) {
+  for (size_t n = 0; n < motor_count_ && transport_->receive(&frame, deadline_ns) == RxOutcome::kFrame; ++n) {
   }
 }
 
@@ -264,6 +265,7 @@ void CanArm::safe_stop() {
     f.fd = config_.bus.fd;
     f.frame.can_id = m.send_id;
     f.frame.len = kMitPayloadBytes;
+    if (f.fd) f.frame.flags = CANFD_BRS;
     std::memcpy(f.frame.data, payload.data(), payload.size());
     (void)transport_->send(f);  // best effort: the stop goes on whatever one motor's send does
   }
@@ -273,6 +275,7 @@ void CanArm::safe_stop() {
     f.fd = config_.bus.fd;
     f.frame.can_id = motor_config(i).send_id;
     f.frame.len = kMitPayloadBytes;
+    if (f.fd) f.frame.flags = CANFD_BRS;
     const MitPayload payload = encode_special(SpecialCommand::kDisable);
     std::memcpy(f.frame.data, payload.data(), payload.size());
     (void)transport_->send(f);

@@ -7,7 +7,8 @@
 // every further cycle() fails until a new CanArm is built.
 //
 // cycle(), safe_stop() and disable() never allocate, lock or block beyond the
-// reply deadline. Values are joint-side (joint = direction * motor + offset).
+// reply deadline. The transport should deliver every data frame and every
+// error class (ReceiveFilters::everything()). Values are joint-side (joint = direction * motor + offset).
 #pragma once
 
 #include <array>

@@ -9,6 +9,12 @@ ReceiveFilters ReceiveFilters::accept_all() {
   return f;
 }
 
+ReceiveFilters ReceiveFilters::everything() {
+  ReceiveFilters f = accept_all();
+  f.error_mask = CAN_ERR_MASK;
+  return f;
+}
+
 bool ReceiveFilters::add_exact_standard_id(canid_t id) {
   if (count == filters.size()) return false;
   // EFF and RTR bits in the mask: extended or remote frames with the same low bits do not match.

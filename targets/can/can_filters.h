@@ -22,6 +22,9 @@ struct ReceiveFilters {
 
   // Every data frame passes, no error frame (the kernel's default).
   static ReceiveFilters accept_all();
+  // Every data frame and every error class: what the arm listens to, since
+  // any frame it did not ask for is a fault it must see.
+  static ReceiveFilters everything();
   // Adds an exact standard-id match; false when the table is full.
   bool add_exact_standard_id(canid_t id);
   bool passes(const canfd_frame& frame) const;

@@ -95,7 +95,10 @@ FeedbackDecode decode_feedback(const MotorModel& m, uint8_t expected_id, const u
     f.temp_mos_c = static_cast<int8_t>(d[6]);
     f.temp_rotor_c = f.temp_mos_c;
   }
-  if (f.motor_id != expected_id) return FeedbackDecode::kWrongMotorId;
+  if (f.motor_id != expected_id) {
+    *out = f;  // id and state, for the caller's message
+    return FeedbackDecode::kWrongMotorId;
+  }
   const uint32_t p = (static_cast<uint32_t>(d[1]) << 8) | d[2];
   const uint32_t v = (static_cast<uint32_t>(d[3]) << 4) | (d[4] >> 4);
   const uint32_t t = (static_cast<uint32_t>(d[4] & 0xF) << 8) | d[5];

@@ -137,9 +137,11 @@ bool SimulatedMotors::reply(size_t i) {
         e.frame.data[1] = CAN_ERR_CRTL_RX_PASSIVE;
       }
     }
-    if (transport_->send(e) == TxOutcome::kError) return false;
+    if (transport_->send(e) != TxOutcome::kSent) ++send_failures_;
   }
-  return transport_->send(f) != TxOutcome::kError;
+  // A host that went away is not the motors' problem: keep reading what it sent.
+  if (transport_->send(f) != TxOutcome::kSent) ++send_failures_;
+  return true;
 }
 
 bool SimulatedMotors::handle(const BusFrame& frame) {

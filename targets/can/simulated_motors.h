@@ -71,6 +71,7 @@ class SimulatedMotors {
   bool serve_until(int64_t deadline_ns);
   size_t motor_count() const { return count_; }
   const SimMotor& motor(size_t i) const { return motors_[i]; }
+  uint32_t send_failures() const { return send_failures_; }
 
  private:
   bool handle(const BusFrame& frame);
@@ -90,6 +91,7 @@ class SimulatedMotors {
   double dt_;
   SimFault fault_;
   bool bus_fault_sent_ = false;
+  uint32_t send_failures_ = 0;
 };
 
 }  // namespace i2a::can

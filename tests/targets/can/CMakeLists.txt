@@ -4,3 +4,5 @@
 # CAN it skips.
 i2a_add_gtest(can_protocol_test SOURCES can_protocol_test.cpp LIBS i2a_target_can)
 i2a_add_gtest(can_config_test SOURCES can_config_test.cpp LIBS i2a_target_can)
+i2a_add_gtest(can_socketpair_transport_test SOURCES can_socketpair_transport_test.cpp LIBS i2a_target_can)
+i2a_add_gtest(can_arm_test SOURCES can_arm_test.cpp LIBS i2a_target_can Threads::Threads)
