@@ -122,8 +122,11 @@ Status JointPath::build(const PathStart& start, std::span<const JointVector> way
       d2[i][j] = 2.0 * (delta1 - delta0) / (h0 + h1);
     }
   }
-  d1[n] = JointVector{};
-  d2[n] = JointVector{};
+  {
+    const double h = knot_s_[n] - knot_s_[n - 1];
+    for (int j = 0; j < kArmDof; ++j) d1[n][j] = (knot_q_[n][j] - knot_q_[n - 1][j]) / h;
+    d2[n] = JointVector{};
+  }
   for (int i = 0; i < n; ++i) {
     const double h = knot_s_[i + 1] - knot_s_[i];
     for (int j = 0; j < kArmDof; ++j) {
@@ -189,9 +192,10 @@ JointVector JointPath::second_derivative(double s) const noexcept { I2A_JOINT_PA
 JointVector JointPath::third_derivative(double s) const noexcept { I2A_JOINT_PATH_EVAL(3); }
 #undef I2A_JOINT_PATH_EVAL
 
-JointVector JointPath::derivative_bound(double s0, double s1) const noexcept {
-  JointVector bound{};
-  if (segment_count_ == 0) return bound;
+template <int Order>
+JointVector JointPath::bound(double s0, double s1) const noexcept {
+  JointVector out{};
+  if (segment_count_ == 0) return out;
   s0 = std::clamp(s0, 0.0, length());
   s1 = std::clamp(s1, 0.0, length());
   if (s1 < s0) std::swap(s0, s1);
@@ -200,34 +204,24 @@ JointVector JointPath::derivative_bound(double s0, double s1) const noexcept {
     const double u0 = std::clamp((s0 - knot_s_[i]) / h, 0.0, 1.0);
     const double u1 = std::clamp((s1 - knot_s_[i]) / h, 0.0, 1.0);
     for (int j = 0; j < kArmDof; ++j) {
-      bound[j] = std::max(bound[j], abs_bound(derivative(coefficients_[i][j]), u0, u1) / h);
+      const auto& c = coefficients_[i][j];
+      double b;
+      if constexpr (Order == 1) {
+        b = abs_bound(derivative(c), u0, u1) / h;
+      } else if constexpr (Order == 2) {
+        b = abs_bound(derivative(derivative(c)), u0, u1) / (h * h);
+      } else {
+        b = abs_bound(derivative(derivative(derivative(c))), u0, u1) / (h * h * h);
+      }
+      out[j] = std::max(out[j], b);
     }
   }
-  return bound;
+  return out;
 }
 
-JointVector JointPath::second_derivative_bound() const noexcept {
-  JointVector bound{};
-  for (int i = 0; i < segment_count_; ++i) {
-    const double h = knot_s_[i + 1] - knot_s_[i];
-    for (int j = 0; j < kArmDof; ++j) {
-      bound[j] = std::max(bound[j], abs_bound(derivative(derivative(coefficients_[i][j])), 0.0, 1.0) / (h * h));
-    }
-  }
-  return bound;
-}
-
-JointVector JointPath::third_derivative_bound() const noexcept {
-  JointVector bound{};
-  for (int i = 0; i < segment_count_; ++i) {
-    const double h = knot_s_[i + 1] - knot_s_[i];
-    for (int j = 0; j < kArmDof; ++j) {
-      bound[j] = std::max(bound[j],
-                          abs_bound(derivative(derivative(derivative(coefficients_[i][j]))), 0.0, 1.0) / (h * h * h));
-    }
-  }
-  return bound;
-}
+JointVector JointPath::derivative_bound(double s0, double s1) const noexcept { return bound<1>(s0, s1); }
+JointVector JointPath::second_derivative_bound(double s0, double s1) const noexcept { return bound<2>(s0, s1); }
+JointVector JointPath::third_derivative_bound(double s0, double s1) const noexcept { return bound<3>(s0, s1); }
 
 void JointPath::position_range(double s0, double s1, JointVector* lower, JointVector* upper) const noexcept {
   *lower = position(s0);

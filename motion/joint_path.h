@@ -14,8 +14,11 @@
 //     of the geometry (see control/chunk_transition.h).
 //   - Interior knots get the derivatives of the parabola through their two
 //     neighbours (a non-uniform Catmull-Rom rule).
-//   - The last waypoint gets zero first and second derivative: the path
-//     ends geometrically at rest, with no overshoot past the goal.
+//   - The last waypoint gets the last chord's direction (unit length) as
+//     its first derivative and zero second derivative, so a single
+//     waypoint reached from a start whose dq/ds points at it (the loop's
+//     start from rest, control/) is the straight segment at uniform speed
+//     in s. The time parameterisation ends the motion at rest there.
 //
 // Fixed capacity, no allocation: build() fills arrays inside the object;
 // only an error message allocates. All queries are const, noexcept and
@@ -58,10 +61,10 @@ class JointPath {
   // from the Bernstein coefficients of each segment's derivative: never
   // below the true maximum.
   robot::JointVector derivative_bound(double s0, double s1) const noexcept;
-  // The same for |d2q_j/ds2| and |d3q_j/ds3| over the whole path, and the
-  // range [lower, upper] of q_j over [s0, s1].
-  robot::JointVector second_derivative_bound() const noexcept;
-  robot::JointVector third_derivative_bound() const noexcept;
+  // The same for |d2q_j/ds2| and |d3q_j/ds3| over [s0, s1] (default: the
+  // whole path), and the range [lower, upper] of q_j over [s0, s1].
+  robot::JointVector second_derivative_bound(double s0 = 0.0, double s1 = 1e300) const noexcept;
+  robot::JointVector third_derivative_bound(double s0 = 0.0, double s1 = 1e300) const noexcept;
   void position_range(double s0, double s1, robot::JointVector* lower, robot::JointVector* upper) const noexcept;
 
   int waypoint_count() const noexcept { return segment_count_; }
@@ -75,6 +78,8 @@ class JointPath {
   using Quintic = std::array<double, 6>;
 
   int segment_at(double s) const noexcept;
+  template <int Order>
+  robot::JointVector bound(double s0, double s1) const noexcept;
 
   PathStart start_{};
   int segment_count_ = 0;

@@ -60,7 +60,14 @@ TEST(JointPath, PassesThroughEveryWaypointAndStartsAtTheStart) {
       for (int j = 0; j < kArmDof; ++j) EXPECT_NEAR(q[j], waypoints[i][j], 1e-12) << "waypoint " << i;
     }
     const JointVector end_d1 = path.first_derivative(path.length());
-    for (double x : end_d1) EXPECT_NEAR(x, 0.0, 1e-9);
+    const JointVector end_d2 = path.second_derivative(path.length());
+    const int n = path.waypoint_count();
+    const JointVector& before = n >= 2 ? waypoints[n - 2] : start.q;
+    const double chord = path.length() - (n >= 2 ? path.waypoint_s(n - 2) : 0.0);
+    for (int j = 0; j < kArmDof; ++j) {
+      EXPECT_NEAR(end_d1[j], (waypoints[n - 1][j] - before[j]) / chord, 1e-9);
+      EXPECT_NEAR(end_d2[j], 0.0, 1e-7);
+    }
   }
 }
 
@@ -143,13 +150,18 @@ TEST(JointPath, SingleKeyposeFromRestIsAStraightLine) {
   PathStart start;
   start.q = {0.0, -0.5, 0.0, -2.0, 0.0, 1.5, 0.7};
   const JointVector goal = {0.3, -0.2, 0.1, -1.8, 0.2, 1.7, 0.5};
+  // Started towards the goal with unit dq/ds, as the loop starts from rest:
+  // the path is the segment at uniform speed in s.
+  double norm = 0.0;
+  for (int j = 0; j < kArmDof; ++j) norm += (goal[j] - start.q[j]) * (goal[j] - start.q[j]);
+  norm = std::sqrt(norm);
+  for (int j = 0; j < kArmDof; ++j) start.dq_ds[j] = (goal[j] - start.q[j]) / norm;
   JointPath path;
   ASSERT_TRUE(path.build(start, std::span<const JointVector>(&goal, 1)).is_ok());
   for (int k = 0; k <= 100; ++k) {
     const JointVector q = path.position(path.length() * k / 100.0);
     const double f = (q[0] - start.q[0]) / (goal[0] - start.q[0]);
-    EXPECT_GE(f, -1e-12);
-    EXPECT_LE(f, 1.0 + 1e-12);
+    EXPECT_NEAR(f, k / 100.0, 1e-12);
     for (int j = 0; j < kArmDof; ++j) EXPECT_NEAR(q[j], start.q[j] + f * (goal[j] - start.q[j]), 1e-12);
   }
 }

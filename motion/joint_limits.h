@@ -1,0 +1,41 @@
+// Joint velocity / acceleration / jerk limits of the Franka motion
+// generator, as libfranka applies them (rate_limiting.h):
+//   - Panda (libfranka 0.9.2): velocity 2.175 (joints 1-4) / 2.61 (5-7)
+//     rad/s less kLimitEps and the margin for 3 lost packets at full
+//     acceleration; acceleration 15, 7.5, 10, 12.5, 15, 20, 20 rad/s^2; jerk
+//     7500, 3750, 5000, 6250, 7500, 10000, 10000 rad/s^3, each less kLimitEps.
+//   - FR3 (libfranka 0.13): acceleration 10, jerk 5000 on every joint (less
+//     kLimitEps); the velocity limits depend on the joint position (they
+//     shrink to zero towards the position limits: libfranka's
+//     computeUpperLimitsJointVelocity / computeLowerLimitsJointVelocity,
+//     each bounded by kLimitEps inside).
+// Pure functions on fixed-size types: usable from the 1 kHz loop.
+#pragma once
+
+#include "robot/joint_types.h"
+
+namespace i2a::motion {
+
+inline constexpr double kTickSeconds = 1e-3;  // libfranka's kDeltaT
+inline constexpr double kLimitEps = 1e-3;     // libfranka's kLimitEps
+
+struct DerivativeLimits {
+  robot::JointVector acceleration;  // rad/s^2
+  robot::JointVector jerk;          // rad/s^3
+};
+const DerivativeLimits& derivative_limits(robot::RobotModel model) noexcept;
+
+// Velocity bounds at joint position q: lower_j(q) <= dq_j <= upper_j(q),
+// lower <= 0 <= upper. Constant for the Panda.
+struct VelocityBounds {
+  robot::JointVector lower, upper;
+};
+VelocityBounds velocity_bounds(robot::RobotModel model, const robot::JointVector& q) noexcept;
+
+// The largest |dq_j| allowed everywhere in the box [q_lower, q_upper]: the
+// upper bound at the box's top (it falls with q) and the lower bound at its
+// bottom (its magnitude rises with q). Used to time a whole path at once.
+robot::JointVector velocity_limit_over(robot::RobotModel model, const robot::JointVector& q_lower,
+                                       const robot::JointVector& q_upper) noexcept;
+
+}  // namespace i2a::motion

@@ -1,0 +1,63 @@
+// PathTrajectory: a JointPath timed by a JerkLimitedProfile, the motion the
+// 1 kHz loop commands: q(t) = path.position(s(t)).
+//
+// plan() picks the profile's limits (V, A, J on s) from the path's
+// derivative bounds D1 >= |dq/ds|, D2 >= |d2q/ds2|, D3 >= |d3q/ds3| (per
+// joint, over the whole path) so that, with v = ds/dt <= vs, |a| <= A,
+// |j| <= J along the profile, for every joint
+//   |dq/dt|   <= D1 vs                      <= limit_scale * velocity limit
+//   |d2q/dt2| <= D2 vs^2 + D1 A             <= limit_scale * acceleration limit
+//   |d3q/dt3| <= D3 vs^3 + 3 D2 vs A + D1 J <= limit_scale * jerk limit.
+// The velocity limit is the model's (FR3: position dependent) over the
+// box the path stays in. Since the bounds hold for the continuous motion,
+// they hold for the 1 ms finite differences the Franka controller checks
+// (a k-th difference is a k-th derivative at some point in between).
+// Budget split: velocity up to the whole limit, half of the acceleration
+// and a third of the jerk for each term.
+//
+// Fixed size (holds the path by value), no allocation after plan();
+// sampling and stopping are noexcept and real-time safe.
+#pragma once
+
+#include <cstdint>
+
+#include "common/status.h"
+#include "motion/jerk_limited_profile.h"
+#include "motion/joint_path.h"
+#include "robot/joint_types.h"
+
+namespace i2a::motion {
+
+struct TrajectorySample {
+  robot::JointVector q{}, dq{}, ddq{};  // rad, rad/s, rad/s^2
+  double s = 0.0;
+  bool finished = false;  // at the end of the profile, at rest
+};
+
+class PathTrajectory {
+ public:
+  static constexpr double kDefaultLimitScale = 0.9;
+
+  // Times `path` starting with path speed v0 = ds/dt and a0 = d2s/dt2 (zero
+  // for a start at rest). Errors name the joint or the reason.
+  Status plan(const JointPath& path, robot::RobotModel model, double v0 = 0.0, double a0 = 0.0,
+              double limit_scale = kDefaultLimitScale);
+
+  // Time t in seconds since the trajectory's start.
+  TrajectorySample at(double t) const noexcept;
+  double duration() const noexcept { return profile_.end_time(); }
+  // Replace the rest of the motion from t by the quickest stop on the same
+  // path (the watchdog's brake); the limits still hold.
+  void stop_from(double t) noexcept { profile_ = profile_.stopping_from(t); }
+
+  const JointPath& path() const noexcept { return path_; }
+  const JerkLimitedProfile& profile() const noexcept { return profile_; }
+  robot::RobotModel model() const noexcept { return model_; }
+
+ private:
+  JointPath path_;
+  JerkLimitedProfile profile_;
+  robot::RobotModel model_ = robot::RobotModel::kPanda;
+};
+
+}  // namespace i2a::motion

@@ -1,0 +1,27 @@
+// The last guard before a command leaves the loop: libfranka's joint
+// position rate limiting (limitRate in rate_limiting.h), written from its
+// documented behaviour. From the last commanded position, velocity and
+// acceleration, the command's jerk is clamped to the jerk limit, the
+// resulting acceleration to the limit and to what still allows braking to
+// the velocity bound with that jerk, and the position is integrated back.
+// A trajectory planned inside the limits passes unchanged (the loop counts
+// any change as a limit intervention). Pure, fixed-size, noexcept.
+#pragma once
+
+#include "robot/joint_types.h"
+
+namespace i2a::motion {
+
+struct CommandHistory {
+  robot::JointVector q{}, dq{}, ddq{};  // last commanded position, velocity, acceleration
+};
+
+// Rate-limited joint position command. The caller refuses non-finite
+// commands before (a NaN here yields the last position).
+robot::JointVector limit_rate(robot::RobotModel model, const robot::JointVector& commanded,
+                              const CommandHistory& last) noexcept;
+
+// Advances the history by one tick with the command actually sent.
+CommandHistory next_history(const robot::JointVector& sent, const CommandHistory& last) noexcept;
+
+}  // namespace i2a::motion
