@@ -38,22 +38,48 @@ double fr3_bound(const Fr3VelocityRule& rule, double distance) {
   return std::min(rule.cap, std::max(0.0, std::sqrt(std::max(0.0, rule.gain * distance)) - rule.offset));
 }
 
-DerivativeLimits make_limits(const JointVector& acceleration, const JointVector& jerk) {
+constexpr JointVector kFr3Acceleration = {10, 10, 10, 10, 10, 10, 10};
+constexpr JointVector kFr3Jerk = {5000, 5000, 5000, 5000, 5000, 5000, 5000};
+
+constexpr DerivativeLimits make_limits(const JointVector& acceleration, const JointVector& jerk, double margin) {
   DerivativeLimits limits{};
   for (int j = 0; j < kArmDof; ++j) {
-    limits.acceleration[j] = acceleration[j] - kLimitEps;
-    limits.jerk[j] = jerk[j] - kLimitEps;
+    limits.acceleration[j] = acceleration[j] - margin;
+    limits.jerk[j] = jerk[j] - margin;
   }
   return limits;
 }
 
+// Namespace-scope constants: no guarded static initialisation (a lock) on
+// the 1 kHz path.
+constexpr DerivativeLimits kPandaLimits = make_limits(kPandaAcceleration, kPandaJerk, kLimitEps);
+constexpr DerivativeLimits kFr3Limits = make_limits(kFr3Acceleration, kFr3Jerk, kLimitEps);
+constexpr DerivativeLimits kPandaController = make_limits(kPandaAcceleration, kPandaJerk, 0.0);
+constexpr DerivativeLimits kFr3Controller = make_limits(kFr3Acceleration, kFr3Jerk, 0.0);
+
 }  // namespace
 
 const DerivativeLimits& derivative_limits(robot::RobotModel model) noexcept {
-  static const DerivativeLimits panda = make_limits(kPandaAcceleration, kPandaJerk);
-  static const DerivativeLimits fr3 = make_limits(JointVector{10, 10, 10, 10, 10, 10, 10},
-                                                  JointVector{5000, 5000, 5000, 5000, 5000, 5000, 5000});
-  return model == robot::RobotModel::kPanda ? panda : fr3;
+  return model == robot::RobotModel::kPanda ? kPandaLimits : kFr3Limits;
+}
+
+const DerivativeLimits& controller_derivative_limits(robot::RobotModel model) noexcept {
+  return model == robot::RobotModel::kPanda ? kPandaController : kFr3Controller;
+}
+
+VelocityBounds controller_velocity_bounds(robot::RobotModel model, const JointVector& q) noexcept {
+  VelocityBounds bounds{};
+  for (int j = 0; j < kArmDof; ++j) {
+    if (model == robot::RobotModel::kPanda) {
+      bounds.upper[j] = kPandaNominalVelocity[j];
+      bounds.lower[j] = -kPandaNominalVelocity[j];
+    } else {
+      const Fr3VelocityRule& rule = kFr3Velocity[j];
+      bounds.upper[j] = fr3_bound(rule, rule.upper_stop - q[j]);
+      bounds.lower[j] = -fr3_bound(rule, q[j] - rule.lower_stop);
+    }
+  }
+  return bounds;
 }
 
 VelocityBounds velocity_bounds(robot::RobotModel model, const JointVector& q) noexcept {

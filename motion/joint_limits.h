@@ -38,4 +38,10 @@ VelocityBounds velocity_bounds(robot::RobotModel model, const robot::JointVector
 robot::JointVector velocity_limit_over(robot::RobotModel model, const robot::JointVector& q_lower,
                                        const robot::JointVector& q_upper) noexcept;
 
+// The robot controller's own limits, which libfranka's sit inside: the
+// nominal values without kLimitEps and without the Panda's lost-packet
+// margin. The simulator (targets/sim) rejects what exceeds these.
+const DerivativeLimits& controller_derivative_limits(robot::RobotModel model) noexcept;
+VelocityBounds controller_velocity_bounds(robot::RobotModel model, const robot::JointVector& q) noexcept;
+
 }  // namespace i2a::motion
