@@ -1,0 +1,357 @@
+// The CAN target on a real kernel CAN stack: run inside the test VM
+// (tools/vm/run-can-vm-test.sh) on vcan0 (MTU 72) and vcan1 (MTU 16), or on
+// any host with those interfaces. Skips when the kernel has no PF_CAN.
+//
+// 1. The SocketCAN layer: classic and FD frames between two raw sockets,
+//    kernel filters, error frames through the error mask, receive times,
+//    the MTU check for FD, libsocketcan's view of a virtual interface.
+// 2. The arm against the i2a-can-sim-motors process (path in
+//    I2A_SIM_MOTORS, config in I2A_ARM_CONFIG): a few seconds at 1 kHz with
+//    round-trip and tick latencies printed, then every bad-bus case, whose
+//    safe stop a third socket on the bus watches.
+#include <gtest/gtest.h>
+
+#include <fcntl.h>
+#include <linux/can/error.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <time.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <string>
+#include <vector>
+
+#include "targets/can/can_arm.h"
+#include "targets/can/interface_state.h"
+#include "targets/can/simulated_motors.h"
+#include "targets/can/socketcan_transport.h"
+
+namespace i2a::can {
+namespace {
+
+#define SKIP_WITHOUT_CAN()                                                                            \
+  do {                                                                                                \
+    if (!kernel_has_can_raw()) GTEST_SKIP() << "this kernel has no PF_CAN (run inside the test VM)"; \
+  } while (0)
+
+std::unique_ptr<SocketCanTransport> open_bus(const char* name, bool fd, ReceiveFilters filters) {
+  SocketCanOptions o;
+  o.interface = name;
+  o.fd = fd;
+  o.filters = filters;
+  auto t = SocketCanTransport::open(o);
+  EXPECT_TRUE(t.is_ok()) << t.status().message();
+  return t.is_ok() ? std::move(t.value()) : nullptr;
+}
+
+BusFrame data_frame(canid_t id, uint8_t len, bool fd) {
+  BusFrame f;
+  f.fd = fd;
+  f.frame.can_id = id;
+  f.frame.len = len;
+  if (fd) f.frame.flags = CANFD_BRS;
+  for (uint8_t i = 0; i < len; ++i) f.frame.data[i] = static_cast<uint8_t>(i * 3 + 1);
+  return f;
+}
+
+TEST(CanVcan, ClassicAndFdFramesBetweenSockets) {
+  SKIP_WITHOUT_CAN();
+  auto a = open_bus("vcan0", true, ReceiveFilters::accept_all());
+  auto b = open_bus("vcan0", true, ReceiveFilters::accept_all());
+  ASSERT_TRUE(a && b);
+  ASSERT_EQ(a->send(data_frame(0x101, 8, false)), TxOutcome::kSent) << a->last_error();
+  ASSERT_EQ(a->send(data_frame(0x102, 64, true)), TxOutcome::kSent) << a->last_error();
+  BusFrame got;
+  const int64_t before = realtime_ns();
+  ASSERT_EQ(b->receive(&got, monotonic_ns() + 500000000), RxOutcome::kFrame) << b->last_error();
+  EXPECT_FALSE(got.fd);
+  EXPECT_EQ(got.frame.can_id, 0x101u);
+  EXPECT_EQ(got.frame.len, 8);
+  EXPECT_EQ(got.frame.data[7], 22);
+  EXPECT_GT(got.rx_time_ns, before - 1000000000);
+  EXPECT_LE(got.rx_time_ns, realtime_ns());
+  ASSERT_EQ(b->receive(&got, monotonic_ns() + 500000000), RxOutcome::kFrame);
+  EXPECT_TRUE(got.fd);
+  EXPECT_EQ(got.frame.len, 64);
+  EXPECT_EQ(got.frame.data[63], static_cast<uint8_t>(63 * 3 + 1));
+  // The sender does not hear itself (CAN_RAW_RECV_OWN_MSGS off).
+  EXPECT_EQ(a->receive(&got, monotonic_ns() + 2000000), RxOutcome::kTimeout);
+}
+
+TEST(CanVcan, KernelFiltersAndErrorMask) {
+  SKIP_WITHOUT_CAN();
+  ReceiveFilters only;
+  only.add_exact_standard_id(0x15);
+  only.error_mask = CAN_ERR_BUSOFF;
+  auto rx = open_bus("vcan0", false, only);
+  auto tx = open_bus("vcan0", false, ReceiveFilters::accept_all());
+  ASSERT_TRUE(rx && tx);
+  BusFrame crtl = data_frame(CAN_ERR_FLAG | CAN_ERR_CRTL, CAN_ERR_DLC, false);
+  BusFrame busoff = data_frame(CAN_ERR_FLAG | CAN_ERR_BUSOFF, CAN_ERR_DLC, false);
+  for (const BusFrame& f : {data_frame(0x14, 8, false), crtl, data_frame(0x15 | CAN_EFF_FLAG, 8, false), busoff,
+                            data_frame(0x15, 8, false)}) {
+    ASSERT_EQ(tx->send(f), TxOutcome::kSent) << tx->last_error();
+  }
+  BusFrame got;
+  ASSERT_EQ(rx->receive(&got, monotonic_ns() + 500000000), RxOutcome::kFrame);
+  EXPECT_EQ(got.frame.can_id, CAN_ERR_FLAG | CAN_ERR_BUSOFF);
+  ASSERT_EQ(rx->receive(&got, monotonic_ns() + 500000000), RxOutcome::kFrame);
+  EXPECT_EQ(got.frame.can_id, 0x15u);
+  EXPECT_EQ(rx->receive(&got, monotonic_ns() + 5000000), RxOutcome::kTimeout);
+}
+
+TEST(CanVcan, OpenErrorsNameTheProblem) {
+  SKIP_WITHOUT_CAN();
+  SocketCanOptions o;
+  o.interface = "vcan1";  // MTU 16
+  o.fd = true;
+  auto t = SocketCanTransport::open(o);
+  ASSERT_FALSE(t.is_ok());
+  EXPECT_NE(t.status().message().find("CAN FD requested but the MTU is 16, expected 72"), std::string::npos)
+      << t.status().message();
+  o.interface = "nosuch0";
+  o.fd = false;
+  t = SocketCanTransport::open(o);
+  ASSERT_FALSE(t.is_ok());
+  EXPECT_NE(t.status().message().find("'nosuch0': no such interface"), std::string::npos) << t.status().message();
+  auto classic = open_bus("vcan1", false, ReceiveFilters::accept_all());
+  ASSERT_TRUE(classic);
+  EXPECT_EQ(classic->send(data_frame(0x1, 8, true)), TxOutcome::kError);
+}
+
+TEST(CanVcan, InterfaceStateOfAVirtualLink) {
+  SKIP_WITHOUT_CAN();
+  auto s = read_interface_state("vcan0");
+  ASSERT_TRUE(s.is_ok()) << s.status().message();
+  EXPECT_FALSE(s->has_controller);
+  EXPECT_TRUE(check_interface_ready("vcan0", 1000000).is_ok());
+  EXPECT_FALSE(read_interface_state("nosuch0").is_ok());
+}
+
+// The simulated motors as a child process on vcan0.
+class SimMotorsProcess {
+ public:
+  explicit SimMotorsProcess(const std::string& fault) {
+    const char* exe = std::getenv("I2A_SIM_MOTORS");
+    const char* config = std::getenv("I2A_ARM_CONFIG");
+    if (exe == nullptr || config == nullptr) return;
+    int out[2];
+    if (pipe(out) != 0) return;
+    pid_ = fork();
+    if (pid_ == 0) {
+      dup2(out[1], 1);
+      close(out[0]);
+      std::vector<const char*> args = {exe, "--config", config, "--interface", "vcan0"};
+      if (!fault.empty()) {
+        args.push_back("--fault");
+        args.push_back(fault.c_str());
+      }
+      args.push_back(nullptr);
+      execv(exe, const_cast<char* const*>(args.data()));
+      _exit(127);
+    }
+    close(out[1]);
+    // Wait for "sim-motors: ready" so no command is sent before the motors listen.
+    char line[256];
+    FILE* f = fdopen(out[0], "r");
+    ready_ = f != nullptr && std::fgets(line, sizeof(line), f) != nullptr &&
+             std::string(line).find("ready") != std::string::npos;
+    output_ = f;
+  }
+  ~SimMotorsProcess() {
+    if (pid_ > 0) {
+      kill(pid_, SIGTERM);
+      int status = 0;
+      waitpid(pid_, &status, 0);
+    }
+    if (output_ != nullptr) std::fclose(output_);
+  }
+  bool ready() const { return ready_; }
+
+ private:
+  pid_t pid_ = -1;
+  bool ready_ = false;
+  FILE* output_ = nullptr;
+};
+
+ArmConfig vm_config() {
+  const char* path = std::getenv("I2A_ARM_CONFIG");
+  auto r = read_arm_config(path != nullptr ? path : "");
+  EXPECT_TRUE(r.is_ok()) << r.status().message();
+  ArmConfig c = r.value();
+  c.bus.interface = "vcan0";
+  // An emulated CPU shared with other work stalls now and then for a few ms:
+  // the deadline is wider than on hardware (figures are printed, not hidden).
+  const char* timeout_us = std::getenv("I2A_VM_REPLY_TIMEOUT_US");
+  c.bus.reply_timeout_ns = 1000 * static_cast<int64_t>(timeout_us != nullptr ? std::atoi(timeout_us) : 50000);
+  return c;
+}
+
+#define SKIP_WITHOUT_SIM()                                                                          \
+  do {                                                                                              \
+    SKIP_WITHOUT_CAN();                                                                             \
+    if (std::getenv("I2A_SIM_MOTORS") == nullptr || std::getenv("I2A_ARM_CONFIG") == nullptr)       \
+      GTEST_SKIP() << "set I2A_SIM_MOTORS and I2A_ARM_CONFIG (the VM script does)";                 \
+  } while (0)
+
+struct Percentiles {
+  double median_us, p99_us, max_us;
+};
+Percentiles percentiles(std::vector<int64_t> v) {
+  std::sort(v.begin(), v.end());
+  if (v.empty()) return {0, 0, 0};
+  auto at = [&](double q) { return static_cast<double>(v[static_cast<size_t>(q * static_cast<double>(v.size() - 1))]) / 1000.0; };
+  return {at(0.5), at(0.99), static_cast<double>(v.back()) / 1000.0};
+}
+
+CanArmCommand hold_command(const ArmConfig& c, const std::array<double, kMaxCanMotors>& q, double t, double amp) {
+  CanArmCommand cmd;
+  const double w = 2 * M_PI * 0.5;
+  for (size_t i = 0; i < c.joint_count + (c.gripper.present ? 1 : 0); ++i) {
+    const MotorConfig& m = i < c.joint_count ? c.joints[i].motor : c.gripper.motor;
+    const double a = i < c.joint_count ? amp : 0.0;
+    cmd.motors[i] = MitCommand{q[i] + a * std::sin(w * t), a * w * std::cos(w * t), m.kp, m.kd, 0.0};
+  }
+  return cmd;
+}
+
+TEST(CanVcan, ArmAtOneKilohertzAgainstSimulatedMotorProcess) {
+  SKIP_WITHOUT_SIM();
+  ArmConfig c = vm_config();
+  SimMotorsProcess sim("");
+  ASSERT_TRUE(sim.ready());
+  auto bus = open_bus("vcan0", c.bus.fd, ReceiveFilters::everything());
+  ASSERT_TRUE(bus);
+  CanArm arm(c, bus.get());
+  CanArmState s;
+  ASSERT_TRUE(arm.enable(&s).is_ok()) << arm.fault().message.data();
+  std::array<double, kMaxCanMotors> centre{};
+  for (size_t i = 0; i < arm.motor_count(); ++i) {
+    const MotorConfig& m = i < c.joint_count ? c.joints[i].motor : c.gripper.motor;
+    centre[i] = std::clamp(s.motors[i].q, m.min_rad + 0.1, m.max_rad - 0.1);
+  }
+  const char* seconds_env = std::getenv("I2A_VM_SECONDS");
+  const int ticks = static_cast<int>(1000 * (seconds_env != nullptr ? std::atof(seconds_env) : 3.0));
+  std::vector<int64_t> round_trip, cycle, tick_late;
+  round_trip.reserve(static_cast<size_t>(ticks) * arm.motor_count());
+  cycle.reserve(static_cast<size_t>(ticks));
+  tick_late.reserve(static_cast<size_t>(ticks));
+  // Absolute 1 ms deadlines; a tick that ends past the next deadline skips
+  // to the following one (counted as missed, as a real-time loop would).
+  int64_t next = monotonic_ns();
+  int missed = 0, over_1ms = 0;
+  for (int t = 0; t < ticks; ++t) {
+    next += 1000000;
+    const int64_t now = monotonic_ns();
+    if (now > next) {
+      const int64_t behind = (now - next) / 1000000 + 1;
+      missed += static_cast<int>(behind);
+      next += behind * 1000000;
+    }
+    const timespec wake{static_cast<time_t>(next / 1000000000), static_cast<long>(next % 1000000000)};
+    clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &wake, nullptr);
+    tick_late.push_back(monotonic_ns() - next);
+    // Ramp the motion in over the first 200 ticks (no step at the start).
+    const double amp = 0.15 * std::min(1.0, t / 200.0);
+    ASSERT_TRUE(arm.cycle(hold_command(c, centre, t * 1e-3, amp), &s)) << "tick " << t << ": " << arm.fault().message.data();
+    cycle.push_back(s.cycle_ns);
+    if (s.cycle_ns > 1000000) ++over_1ms;
+    for (size_t i = 0; i < arm.motor_count(); ++i) {
+      round_trip.push_back(s.motors[i].round_trip_ns);
+      // Kernel receive times fall inside the exchange (same tick, after the send).
+      ASSERT_GE(s.motors[i].round_trip_ns, 0) << "tick " << t << " motor " << i;
+      ASSERT_LE(s.motors[i].round_trip_ns, s.cycle_ns + 1000000) << "tick " << t << " motor " << i;
+    }
+  }
+  arm.disable();
+  const Percentiles rt = percentiles(round_trip), cy = percentiles(cycle), late = percentiles(tick_late);
+  std::printf("I2A-VM-FIGURE ticks=%d motors=%zu round_trip_us median=%.1f p99=%.1f max=%.1f\n", ticks,
+              arm.motor_count(), rt.median_us, rt.p99_us, rt.max_us);
+  std::printf("I2A-VM-FIGURE bus_exchange_per_tick_us median=%.1f p99=%.1f max=%.1f over_1ms=%d\n", cy.median_us,
+              cy.p99_us, cy.max_us, over_1ms);
+  std::printf("I2A-VM-FIGURE tick_wakeup_late_us median=%.1f p99=%.1f max=%.1f missed_ticks=%d\n", late.median_us,
+              late.p99_us, late.max_us, missed);
+  EXPECT_EQ(arm.fault().kind, BusFaultKind::kNone);
+  // Every exchange finished within the reply deadline (else the arm would have stopped).
+  EXPECT_LE(cy.max_us, static_cast<double>(c.bus.reply_timeout_ns) / 1000.0);
+}
+
+struct VmFault {
+  const char* sim;
+  BusFaultKind expected;
+};
+
+class CanVcanFault : public ::testing::TestWithParam<VmFault> {};
+
+TEST_P(CanVcanFault, EndsInSafeStopSeenOnTheBus) {
+  SKIP_WITHOUT_SIM();
+  const VmFault vf = GetParam();
+  ArmConfig c = vm_config();
+  SimMotorsProcess sim(std::string(vf.sim) + ":3:30");
+  ASSERT_TRUE(sim.ready());
+  auto bus = open_bus("vcan0", c.bus.fd, ReceiveFilters::everything());
+  // The monitor hears the arm's frames (vcan loopback to other sockets).
+  auto monitor = open_bus("vcan0", c.bus.fd, ReceiveFilters::accept_all());
+  ASSERT_TRUE(bus && monitor);
+  CanArm arm(c, bus.get());
+  CanArmState s;
+  ASSERT_TRUE(arm.enable(&s).is_ok()) << arm.fault().message.data();
+  std::array<double, kMaxCanMotors> q{};
+  for (size_t i = 0; i < arm.motor_count(); ++i) {
+    const MotorConfig& m = i < c.joint_count ? c.joints[i].motor : c.gripper.motor;
+    q[i] = std::clamp(s.motors[i].q, m.min_rad, m.max_rad);
+  }
+  // The last two frames to every motor, as the monitor hears them (drained
+  // every tick: a socket's receive queue holds only a few hundred frames).
+  std::array<std::array<BusFrame, 2>, kMaxCanMotors> last{};
+  auto drain_monitor = [&](int64_t deadline) {
+    BusFrame f;
+    while (monitor->receive(&f, deadline) == RxOutcome::kFrame) {
+      for (size_t i = 0; i < arm.motor_count(); ++i) {
+        const MotorConfig& m = i < c.joint_count ? c.joints[i].motor : c.gripper.motor;
+        if (f.frame.can_id == m.send_id) {
+          last[i][1] = last[i][0];
+          last[i][0] = f;
+        }
+      }
+    }
+  };
+  int ok = 0;
+  while (ok < 500 && arm.cycle(hold_command(c, q, 0.0, 0.0), &s)) {
+    ++ok;
+    drain_monitor(monotonic_ns());
+  }
+  EXPECT_EQ(ok, 30);
+  EXPECT_EQ(arm.fault().kind, vf.expected) << arm.fault().message.data();
+  std::printf("fault seen: %s\n", arm.fault().message.data());
+  drain_monitor(monotonic_ns() + 50000000);
+  for (size_t i = 0; i < arm.motor_count(); ++i) {
+    const MotorConfig& m = i < c.joint_count ? c.joints[i].motor : c.gripper.motor;
+    SpecialCommand special;
+    EXPECT_TRUE(is_special_command(last[i][0].frame.data, last[i][0].frame.len, &special) &&
+                special == SpecialCommand::kDisable)
+        << "motor " << i;
+    ASSERT_FALSE(is_special_command(last[i][1].frame.data, last[i][1].frame.len, &special)) << "motor " << i;
+    const MitCommand stop = decode_mit_command(*m.model, last[i][1].frame.data);
+    EXPECT_EQ(stop.kp, 0.0) << "motor " << i;
+    EXPECT_LE(std::fabs(stop.dq), 2 * m.model->v_max / 4095.0) << "motor " << i;
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(BadBus, CanVcanFault,
+                         ::testing::Values(VmFault{"silent", BusFaultKind::kMotorTimeout},
+                                           VmFault{"error_state", BusFaultKind::kMotorError},
+                                           VmFault{"wrong_dlc", BusFaultKind::kWrongDlc},
+                                           VmFault{"wrong_id_byte", BusFaultKind::kMalformedFrame},
+                                           VmFault{"jump", BusFaultKind::kFeedbackJump},
+                                           VmFault{"out_of_range", BusFaultKind::kFeedbackOutOfRange},
+                                           VmFault{"error_frame", BusFaultKind::kErrorFrame},
+                                           VmFault{"bus_off", BusFaultKind::kBusOff},
+                                           VmFault{"unknown_frame", BusFaultKind::kUnknownFrame}));
+
+}  // namespace
+}  // namespace i2a::can

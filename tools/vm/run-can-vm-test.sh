@@ -1,0 +1,58 @@
+#!/usr/bin/env bash
+# The CAN target on a real kernel CAN stack: boots Debian's kernel under
+# qemu (TCG, no KVM needed) with an initramfs built here from busybox-static,
+# the kernel's can/can-raw/can-dev/vcan modules and the static test binaries,
+# runs can_vcan_test on vcan0 against the simulated motor process and reads
+# the verdict from the serial console.
+#   tools/vm/run-can-vm-test.sh TEST_BIN SIM_BIN VCAN_SETUP_BIN ARM_CONFIG WORK_DIR
+# Exit 0 pass, 1 fail, 77 skip (no qemu, or it cannot run here).
+# I2A_VM_SECONDS: length of the 1 kHz run (default 3); I2A_GTEST_ARGS: extra
+# gtest flags inside the VM.
+set -euo pipefail
+here=$(cd "$(dirname "$0")" && pwd)
+[ $# -eq 5 ] || { echo "usage: $0 TEST_BIN SIM_BIN VCAN_SETUP_BIN ARM_CONFIG WORK_DIR" >&2; exit 2; }
+test_bin=$(realpath "$1") sim_bin=$(realpath "$2") setup_bin=$(realpath "$3") config=$(realpath "$4")
+work=$(realpath -m "$5")
+
+if ! command -v qemu-system-x86_64 >/dev/null; then
+  echo "SKIP: qemu-system-x86_64 not installed (tools/install-deps.sh installs qemu-system-x86)"; exit 77
+fi
+busybox=/bin/busybox
+if [ ! -x "$busybox" ] || ldd "$busybox" >/dev/null 2>&1; then
+  echo "FAIL: $busybox is missing or not static (tools/install-deps.sh installs busybox-static)"; exit 1
+fi
+kernel_dir=$(bash "$here"/fetch-kernel.sh) || { echo "FAIL: could not fetch Debian's kernel (see above)"; exit 1; }
+
+rm -rf "$work" && mkdir -p "$work"/root/{bin,etc,lib/modules,proc,sys,dev}
+root=$work/root
+cp "$busybox" "$root"/bin/busybox
+cp "$kernel_dir"/*.ko* "$root"/lib/modules/
+cp "$test_bin" "$root"/bin/can_vcan_test
+cp "$sim_bin" "$root"/bin/i2a-can-sim-motors
+cp "$setup_bin" "$root"/bin/i2a-vm-vcan-setup
+cp "$config" "$root"/etc/arm.conf
+cp "$here"/vm-init.sh "$root"/init
+chmod +x "$root"/init
+cat > "$root"/etc/i2a-vm.env <<ENV
+export I2A_SIM_MOTORS=/bin/i2a-can-sim-motors
+export I2A_ARM_CONFIG=/etc/arm.conf
+export I2A_VM_SECONDS=${I2A_VM_SECONDS:-3}
+I2A_GTEST_ARGS="${I2A_GTEST_ARGS:-}"
+ENV
+(cd "$root" && find . | "$busybox" cpio -o -H newc 2>/dev/null | gzip -1 > "$work"/initramfs.gz)
+
+log=$work/console.log
+start=$(date +%s)
+set +e
+timeout 360 qemu-system-x86_64 -accel tcg -m 512 -smp "${I2A_VM_SMP:-1}" -nographic -no-reboot -nodefaults -serial stdio \
+  -kernel "$kernel_dir"/vmlinuz -initrd "$work"/initramfs.gz \
+  -append "console=ttyS0 quiet panic=-1 oops=panic" </dev/null >"$log" 2>&1
+status=$?
+set -e
+echo "can-vm: qemu exited $status after $(( $(date +%s) - start )) s; console log $log"
+grep -vE '^\[ *[0-9]+\.[0-9]+\]' "$log" | tr -d '\r' | sed -n '/i2a-vm:/,$p' | grep -v '^$' || true
+if grep -q "I2A-VM-RESULT: PASS" "$log"; then exit 0; fi
+if [ $status -ne 0 ] && ! grep -q "I2A-VM-RESULT" "$log" && grep -qiE "could not initialize|failed to initialize|kvm|not supported" "$log"; then
+  echo "SKIP: qemu cannot run here"; tail -5 "$log"; exit 77
+fi
+echo "FAIL: no PASS verdict from the VM"; tail -20 "$log"; exit 1
