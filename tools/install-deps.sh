@@ -16,7 +16,16 @@ packages=(
   # optimised BLAS behind torch's libblas.so.3: the official golden data was
   # made with it (bit-exact replay) and it is ~8x faster than netlib's
   libopenblas0-openmp
+  # CAN target: libsocketcan, and the VM its test boots (qemu, busybox-static;
+  # the kernel itself is downloaded by tools/vm/fetch-kernel.sh, not installed)
+  libsocketcan-dev qemu-system-x86 busybox-static
 )
+
+# Debian's kernel for the CAN VM test, unpacked into a cache (not installed).
+fetch_vm_kernel() {
+  bash "$(dirname "$0")"/vm/fetch-kernel.sh >/dev/null ||
+    echo "install-deps: could not fetch Debian's kernel for the CAN VM test" >&2
+}
 
 missing=()
 for p in "${packages[@]}"; do
@@ -24,6 +33,7 @@ for p in "${packages[@]}"; do
 done
 if [ ${#missing[@]} -eq 0 ]; then
   echo "install-deps: all ${#packages[@]} packages present"
+  fetch_vm_kernel
   exit 0
 fi
 echo "install-deps: installing ${missing[*]}"
@@ -31,3 +41,4 @@ SUDO=""
 [ "$(id -u)" -eq 0 ] || SUDO=sudo
 $SUDO apt-get update -q
 DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -q --no-install-recommends "${missing[@]}"
+fetch_vm_kernel

@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # The test command: installs what the tests need, then
-#   1. Release build (warnings as errors) and the whole ctest suite;
+#   1. Release build (warnings as errors) and the whole ctest suite; then,
+#      alone so its timing is not disturbed, the CAN VM test (label vm);
 #   2. ASan + UBSan build and the whole suite again;
 #   3. ThreadSanitizer build of the threaded code (worker pool handoff,
 #      1 vs 2 thread determinism of the engine and of the goal stage);
@@ -14,7 +15,10 @@ jobs=$(nproc)
 
 echo "== Release build and tests"
 bash tools/build.sh Release >/dev/null
-(cd build/release && ctest -j"$jobs" --output-on-failure --timeout 900)
+(cd build/release && ctest -j"$jobs" --output-on-failure --timeout 900 -LE vm)
+
+echo "== CAN target on a real kernel CAN stack (Debian's kernel under qemu, vcan0)"
+(cd build/release && ctest --output-on-failure --timeout 400 -L vm)
 [ "${I2A_QUICK:-0}" = 1 ] && exit 0
 
 echo "== ASan + UBSan build and tests"

@@ -13,7 +13,12 @@ if [ -f current ] && [ -f "$(cat current)/vmlinuz" ]; then
   cat current
   exit 0
 fi
-package=$(apt-cache depends linux-image-amd64 2>/dev/null | awk '/Depends: linux-image-[0-9]/ {print $2; exit}')
+find_package() { apt-cache depends linux-image-amd64 2>/dev/null | awk '/Depends: linux-image-[0-9]/ {print $2; exit}'; }
+package=$(find_package)
+if [ -z "$package" ]; then
+  apt-get update -q >&2 || true
+  package=$(find_package)
+fi
 if [ -z "$package" ]; then
   echo "fetch-kernel: apt-cache knows no linux-image-amd64 (run apt-get update)" >&2
   exit 1
