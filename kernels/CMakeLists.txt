@@ -1,12 +1,14 @@
 # i2a_kernels: compute kernels by family (kernels/<family>/), one file per
 # variant, and the function table filled once at start-up (dispatch.h).
-# Only scalar reference kernels exist so far; per-ISA files will get their own
-# flags here, never the whole build, e.g.
-#   set_source_files_properties(gemm/gemm_avx2.cpp PROPERTIES COMPILE_OPTIONS "-mavx2;-mfma")
+# Per-ISA files get their own flags here, never the whole build (no
+# -march=native): the dispatch table picks what the CPU supports at run time.
 add_library(i2a_kernels STATIC
   dispatch.cpp
   gemm/gemm_scalar.cpp
   gemm/gemm_fma_k256_scalar.cpp
+  gemm/packed_pack.cpp
+  gemm/packed_gemm_scalar.cpp
+  peak/fma_peak_scalar.cpp
   conv2d/conv2d_scalar.cpp
   norm/layernorm_scalar.cpp
   attention/softmax_scalar.cpp
@@ -15,9 +17,18 @@ add_library(i2a_kernels STATIC
 target_include_directories(i2a_kernels PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(i2a_kernels PUBLIC i2a_common PRIVATE i2a_warnings)
 
-# The FMA-chain GEMM's fast build: same source, std::fma as an instruction.
 if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64")
-  target_sources(i2a_kernels PRIVATE gemm/gemm_fma_k256_fma3.cpp)
+  # The FMA-chain GEMM's fast build: same source, std::fma as an instruction.
+  target_sources(i2a_kernels PRIVATE gemm/gemm_fma_k256_fma3.cpp gemm/packed_gemm_avx2.cpp
+                                     gemm/packed_gemm_avx512.cpp peak/fma_peak_avx2.cpp peak/fma_peak_avx512.cpp
+                                     attention/softmax_avx2.cpp attention/softmax_avx512.cpp)
   set_source_files_properties(gemm/gemm_fma_k256_fma3.cpp PROPERTIES COMPILE_OPTIONS "-mfma")
-  target_compile_definitions(i2a_kernels PRIVATE I2A_HAVE_FMA3_KERNELS=1)
+  set_source_files_properties(gemm/packed_gemm_avx2.cpp peak/fma_peak_avx2.cpp attention/softmax_avx2.cpp PROPERTIES COMPILE_OPTIONS "-mavx2;-mfma")
+  set_source_files_properties(gemm/packed_gemm_avx512.cpp peak/fma_peak_avx512.cpp attention/softmax_avx512.cpp PROPERTIES COMPILE_OPTIONS
+                              "-mavx512f;-mavx2;-mfma")
+  target_compile_definitions(i2a_kernels PRIVATE I2A_HAVE_FMA3_KERNELS=1 I2A_HAVE_X86_KERNELS=1)
+elseif(CMAKE_SYSTEM_PROCESSOR MATCHES "aarch64|arm64")
+  # AdvSIMD is in the aarch64 base ISA: no flag needed.
+  target_sources(i2a_kernels PRIVATE gemm/packed_gemm_neon.cpp peak/fma_peak_neon.cpp attention/softmax_neon.cpp)
+  target_compile_definitions(i2a_kernels PRIVATE I2A_HAVE_NEON_KERNELS=1)
 endif()

@@ -1,6 +1,6 @@
-// Fills the kernel table once. Adding an ISA: write kernels/<family>/*_<isa>.cpp
-// with per-file flags (CMakeLists.txt), a fill_<isa>() here, a CPU feature
-// check in isa_supported(), and its entry in kernel_list.h.
+// Fills the kernel table once. Adding a variant: write kernels/<family>/*_<isa>.cpp
+// with per-file flags (CMakeLists.txt), put it in fill_<isa>() here and in
+// kernel_list.h (which the tests and benchmarks iterate).
 #include "kernels/dispatch.h"
 
 #include <cstdlib>
@@ -37,11 +37,89 @@ void fill_scalar(KernelTable* t) {
   t->softmax_rows = softmax_rows_scalar;
   t->rotary_apply = rotary_apply_scalar;
   t->bilinear_resize = bilinear_resize_scalar;
+  t->gemm_packed = {gemm_f32_fma_k256_packed_4x16_scalar, 16};
+  t->gemm_packed_narrow = {gemm_f32_fma_k256_packed_4x8_scalar, 8};
 }
 
-bool isa_built(Isa isa) { return isa == Isa::kScalar; }
+#if defined(I2A_HAVE_X86_KERNELS)
+void fill_avx2(KernelTable* t) {
+  fill_scalar(t);
+  t->isa = Isa::kAvx2;
+  t->gemm_f32_fma_k256 = gemm_f32_fma_k256_fma3;
+  t->gemm_packed = {gemm_f32_fma_k256_packed_6x16_avx2, 16};
+  t->gemm_packed_narrow = {gemm_f32_fma_k256_packed_12x8_avx2, 8};
+  t->softmax_rows = softmax_rows_avx2;
+}
+
+void fill_avx512(KernelTable* t) {
+  fill_avx2(t);
+  t->isa = Isa::kAvx512;
+  t->gemm_packed = {gemm_f32_fma_k256_packed_12x32_avx512, 32};
+  t->gemm_packed_narrow = {gemm_f32_fma_k256_packed_16x16_avx512, 16};
+  t->softmax_rows = softmax_rows_avx512;
+}
+#endif
+
+#if defined(I2A_HAVE_NEON_KERNELS)
+void fill_neon(KernelTable* t) {
+  fill_scalar(t);
+  t->isa = Isa::kNeon;
+  t->gemm_packed = {gemm_f32_fma_k256_packed_6x16_neon, 16};
+  t->gemm_packed_narrow = {gemm_f32_fma_k256_packed_12x8_neon, 8};
+  t->softmax_rows = softmax_rows_neon;
+}
+#endif
+
+bool cpu_supports(Isa isa) {
+  switch (isa) {
+    case Isa::kScalar: return true;
+#if defined(__x86_64__) || defined(__i386__)
+    // libgcc's checks include the OS's XSAVE support of the register state.
+    case Isa::kAvx2: return __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma");
+    case Isa::kAvx512: return __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx2") &&
+                              __builtin_cpu_supports("fma");
+    case Isa::kNeon: return false;
+#elif defined(__aarch64__)
+    case Isa::kNeon: return true;  // AdvSIMD is mandatory on aarch64
+    case Isa::kAvx2:
+    case Isa::kAvx512: return false;
+#else
+    default: return false;
+#endif
+  }
+  return false;
+}
+
+std::string built_list() {
+  std::string out;
+  for (Isa isa : {Isa::kScalar, Isa::kAvx2, Isa::kAvx512, Isa::kNeon})
+    if (isa_built(isa)) out += std::string(out.empty() ? "" : ", ") + isa_name(isa);
+  return out;
+}
 
 }  // namespace
+
+bool isa_built(Isa isa) {
+  switch (isa) {
+    case Isa::kScalar: return true;
+#if defined(I2A_HAVE_X86_KERNELS)
+    case Isa::kAvx2:
+    case Isa::kAvx512: return true;
+#endif
+#if defined(I2A_HAVE_NEON_KERNELS)
+    case Isa::kNeon: return true;
+#endif
+    default: return false;
+  }
+}
+
+bool isa_supported(Isa isa) { return isa_built(isa) && cpu_supports(isa); }
+
+Isa best_isa() {
+  for (Isa isa : {Isa::kAvx512, Isa::kAvx2, Isa::kNeon})
+    if (isa_supported(isa)) return isa;
+  return Isa::kScalar;
+}
 
 const char* isa_name(Isa isa) {
   switch (isa) {
@@ -64,10 +142,23 @@ Result<Isa> parse_isa(const char* name) {
 Status init_kernels_for(Isa isa) {
   if (!isa_built(isa)) {
     return Status::error(std::string("instruction set '") + isa_name(isa) +
-                         "' has no kernels in this build (available: scalar)");
+                         "' has no kernels in this build (built: " + built_list() + ")");
+  }
+  if (!cpu_supports(isa)) {
+    return Status::error(std::string("instruction set '") + isa_name(isa) +
+                         "' is not supported by this CPU (best supported: " + isa_name(best_isa()) + ")");
   }
   KernelTable t;
-  fill_scalar(&t);
+  switch (isa) {
+#if defined(I2A_HAVE_X86_KERNELS)
+    case Isa::kAvx2: fill_avx2(&t); break;
+    case Isa::kAvx512: fill_avx512(&t); break;
+#endif
+#if defined(I2A_HAVE_NEON_KERNELS)
+    case Isa::kNeon: fill_neon(&t); break;
+#endif
+    default: fill_scalar(&t); break;
+  }
   g_table = t;
   g_initialised = true;
   return Status::ok();
@@ -81,7 +172,7 @@ Status init_kernels() {
     return init_kernels_for(isa.value());
   }
   if (g_initialised) return Status::ok();
-  return init_kernels_for(Isa::kScalar);  // the best built ISA
+  return init_kernels_for(best_isa());
 }
 
 const KernelTable& kernel_table() { return g_table; }

@@ -1,12 +1,13 @@
 // The kernel function table: one entry per operation, filled once at start-up
 // (init_kernels) with the variant of the selected instruction set.
 //
-// Only scalar reference kernels exist in this version. Per-ISA variants
-// (AVX2, AVX-512, NEON) will sit side by side in each family folder
-// (kernels/gemm/gemm_avx2.cpp, ...) with their own per-file compiler flags and
-// register themselves in dispatch.cpp; I2A_ISA=scalar|avx2|avx512|neon forces
-// one (tests use it to compare variants). A forced ISA that is not built or
-// not supported by the CPU is an error, never a silent fallback.
+// Every slot has a scalar reference; per-ISA variants (AVX2+FMA, AVX-512F,
+// NEON) sit beside it in the family folder (kernels/gemm/packed_gemm_avx2.cpp,
+// ...) with their own per-file compiler flags and replace it in the ISA's
+// fill function in dispatch.cpp. The default is the best ISA that is built
+// and supported by the CPU; I2A_ISA=scalar|avx2|avx512|neon forces one (tests
+// and benchmarks use it to compare variants). A forced ISA that is not built
+// or not supported by the CPU is an error, never a silent fallback.
 //
 // Threading contract: every kernel computes a caller-given sub-range of its
 // output and nothing else, with a per-element sequence of float operations
@@ -21,6 +22,7 @@
 #include "kernels/attention/rotary.h"
 #include "kernels/conv2d/conv2d.h"
 #include "kernels/gemm/gemm.h"
+#include "kernels/gemm/packed_gemm.h"
 #include "kernels/norm/layernorm.h"
 #include "kernels/resize/bilinear.h"
 
@@ -34,6 +36,11 @@ struct KernelTable {
   GemmFn gemm_f32 = nullptr;         // float accumulation (hot path of the head)
   GemmFn gemm_f32_acc64 = nullptr;   // double accumulation (backbone convolutions)
   GemmFn gemm_f32_fma_k256 = nullptr;  // the reference BLAS's order (encoder attention: feeds FPS)
+  // The same fma_k256 contract on a packed B: `gemm_packed` for Linear
+  // weights and attention scores (wide panels), `gemm_packed_narrow` for
+  // outputs of at most its NR columns per panel (attention values, head dim 15).
+  PackedGemm gemm_packed;
+  PackedGemm gemm_packed_narrow;
   Im2colFn im2col = nullptr;
   AvgPoolFn avgpool = nullptr;
   LayerNormFn layernorm = nullptr;
@@ -50,6 +57,12 @@ Status init_kernels();
 Status init_kernels_for(Isa isa);
 // The table; init_kernels() must have succeeded.
 const KernelTable& kernel_table();
+
+// Built into this binary / built and supported by this CPU (and its OS).
+bool isa_built(Isa isa);
+bool isa_supported(Isa isa);
+// The best supported ISA (what init_kernels picks without I2A_ISA).
+Isa best_isa();
 
 // Parses "scalar", "avx2", "avx512", "neon".
 Result<Isa> parse_isa(const char* name);

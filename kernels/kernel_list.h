@@ -1,6 +1,6 @@
 // Every kernel variant, one X-macro list per family, included by the kernel
 // tests and benchmarks so that no variant exists untested or unmeasured.
-// I2A_KERNEL(family, function, isa)
+// I2A_KERNEL(family, function, isa); packed GEMMs also give (MR, NR).
 #pragma once
 
 #if defined(__x86_64__)
@@ -19,6 +19,35 @@
 #define I2A_IM2COL_KERNELS(X) X(im2col, im2col_scalar, ::i2a::kernels::Isa::kScalar)
 #define I2A_AVGPOOL_KERNELS(X) X(avgpool, avgpool_scalar, ::i2a::kernels::Isa::kScalar)
 #define I2A_LAYERNORM_KERNELS(X) X(layernorm, layernorm_scalar, ::i2a::kernels::Isa::kScalar)
-#define I2A_SOFTMAX_KERNELS(X) X(softmax, softmax_rows_scalar, ::i2a::kernels::Isa::kScalar)
+#if defined(__x86_64__)
+#define I2A_SOFTMAX_ISA_KERNELS(X)                                   \
+  X(softmax, softmax_rows_avx2, ::i2a::kernels::Isa::kAvx2)          \
+  X(softmax, softmax_rows_avx512, ::i2a::kernels::Isa::kAvx512)
+#elif defined(__aarch64__)
+#define I2A_SOFTMAX_ISA_KERNELS(X) X(softmax, softmax_rows_neon, ::i2a::kernels::Isa::kNeon)
+#else
+#define I2A_SOFTMAX_ISA_KERNELS(X)
+#endif
+#define I2A_SOFTMAX_KERNELS(X) X(softmax, softmax_rows_scalar, ::i2a::kernels::Isa::kScalar) I2A_SOFTMAX_ISA_KERNELS(X)
 #define I2A_ROTARY_KERNELS(X) X(rotary, rotary_apply_scalar, ::i2a::kernels::Isa::kScalar)
 #define I2A_BILINEAR_KERNELS(X) X(bilinear, bilinear_resize_scalar, ::i2a::kernels::Isa::kScalar)
+
+// Packed GEMMs (kernels/gemm/packed_gemm.h), all of the fma_k256 contract:
+// X(family, function, isa, MR, NR). Only the ISA's own variants are built.
+#define I2A_PACKED_GEMM_PORTABLE_KERNELS(X)                                                 \
+  X(gemm_packed, gemm_f32_fma_k256_packed_4x16_scalar, ::i2a::kernels::Isa::kScalar, 4, 16) \
+  X(gemm_packed, gemm_f32_fma_k256_packed_4x8_scalar, ::i2a::kernels::Isa::kScalar, 4, 8)
+#if defined(__x86_64__)
+#define I2A_PACKED_GEMM_ISA_KERNELS(X)                                                          \
+  X(gemm_packed, gemm_f32_fma_k256_packed_6x16_avx2, ::i2a::kernels::Isa::kAvx2, 6, 16)         \
+  X(gemm_packed, gemm_f32_fma_k256_packed_12x8_avx2, ::i2a::kernels::Isa::kAvx2, 12, 8)         \
+  X(gemm_packed, gemm_f32_fma_k256_packed_12x32_avx512, ::i2a::kernels::Isa::kAvx512, 12, 32)   \
+  X(gemm_packed, gemm_f32_fma_k256_packed_16x16_avx512, ::i2a::kernels::Isa::kAvx512, 16, 16)
+#elif defined(__aarch64__)
+#define I2A_PACKED_GEMM_ISA_KERNELS(X)                                                  \
+  X(gemm_packed, gemm_f32_fma_k256_packed_6x16_neon, ::i2a::kernels::Isa::kNeon, 6, 16) \
+  X(gemm_packed, gemm_f32_fma_k256_packed_12x8_neon, ::i2a::kernels::Isa::kNeon, 12, 8)
+#else
+#define I2A_PACKED_GEMM_ISA_KERNELS(X)
+#endif
+#define I2A_PACKED_GEMM_KERNELS(X) I2A_PACKED_GEMM_PORTABLE_KERNELS(X) I2A_PACKED_GEMM_ISA_KERNELS(X)

@@ -83,7 +83,6 @@ struct Buffers {
   float* attn_kt[2] = {};
   float* attn_vpad[2] = {};
   float* attn_scores[2] = {};
-  float* attn_outp[2] = {};
   // Phase 2.
   float* x9 = nullptr;     // B x L x 9
   float* traj = nullptr;   // B x L x F
@@ -127,6 +126,9 @@ struct EngineCore {
   WorkspaceBounds bounds;
   std::unique_ptr<Arena> arena;
   std::unique_ptr<WorkerPool> pool;
+  // A copy of the kernel table taken at prepare: the packed weights are laid
+  // out for its GEMM, so a later init_kernels_for() elsewhere cannot change it.
+  std::unique_ptr<kernels::KernelTable> table;
   const kernels::KernelTable* kernels = nullptr;
   Buffers buf;
   ArenaReport report;
@@ -140,7 +142,6 @@ struct EngineCore {
       s.kt[i] = buf.attn_kt[i];
       s.vpad[i] = buf.attn_vpad[i];
       s.scores[i] = buf.attn_scores[i];
-      s.outp[i] = buf.attn_outp[i];
     }
     return s;
   }

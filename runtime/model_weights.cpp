@@ -1,5 +1,6 @@
 #include "runtime/model_weights.h"
 
+#include "kernels/gemm/packed_gemm.h"
 #include "runtime/arena.h"
 
 namespace i2a::runtime {
@@ -36,22 +37,25 @@ Status WeightBinder::linear(const std::string& prefix, int64_t out, int64_t in, 
   if (!wt.is_ok()) return wt.status();
   w->in = in;
   w->out = out;
-  w->ldb = out;
   if (bias) {
     auto b = tensor(prefix + ".bias", {static_cast<uint64_t>(out)});
     if (!b.is_ok()) return b.status();
     w->bias = b.value()->f32();
   }
-  PackJob job;
-  job.name = prefix + ".weight";
-  job.rows = out;
-  job.cols = in;
-  job.offset = packed_floats_;
-  job.targets = {w};
-  job.column_offsets = {0};
-  packed_floats_ += padded_floats(out * in);
-  jobs_.push_back(std::move(job));
+  add_job(prefix + ".weight", 0, out, in, w);
   return Status::ok();
+}
+
+void WeightBinder::add_job(const std::string& name, int64_t row_begin, int64_t rows, int64_t cols, LinearW* target) {
+  PackJob job;
+  job.name = name;
+  job.row_begin = row_begin;
+  job.rows = rows;
+  job.cols = cols;
+  job.offset = packed_floats_;
+  job.target = target;
+  packed_floats_ += padded_floats(kernels::packed_b_floats(cols, rows, nr_));
+  jobs_.push_back(std::move(job));
 }
 
 Status WeightBinder::conv(const std::string& prefix, int64_t out, int64_t in, int64_t k, ConvW* w) {
@@ -80,19 +84,10 @@ Status WeightBinder::mha(const std::string& prefix, int64_t f, MhaW* w) {
   auto in_b = tensor(prefix + ".in_proj_bias", {u(3 * f)});
   if (!in_b.is_ok()) return in_b.status();
   const float* bias = in_b.value()->f32();
-  w->q = LinearW{nullptr, 3 * f, bias, f, f};
-  w->k = LinearW{nullptr, 3 * f, bias + f, f, f};
-  w->v = LinearW{nullptr, 3 * f, bias + 2 * f, f, f};
-  w->kv = LinearW{nullptr, 3 * f, bias + f, f, 2 * f};
-  PackJob job;
-  job.name = prefix + ".in_proj_weight";
-  job.rows = 3 * f;
-  job.cols = f;
-  job.offset = packed_floats_;
-  job.targets = {&w->q, &w->k, &w->v, &w->kv};
-  job.column_offsets = {0, f, 2 * f, f};
-  packed_floats_ += padded_floats(3 * f * f);
-  jobs_.push_back(std::move(job));
+  w->q = LinearW{nullptr, bias, f, f};
+  w->kv = LinearW{nullptr, bias + f, f, 2 * f};
+  add_job(prefix + ".in_proj_weight", 0, f, f, &w->q);
+  add_job(prefix + ".in_proj_weight", f, 2 * f, f, &w->kv);
   return linear(prefix + ".out_proj", f, f, true, &w->out);
 }
 
@@ -219,12 +214,10 @@ Status WeightBinder::bind(ModelWeights* w) {
 
 void WeightBinder::pack(float* storage) {
   for (const PackJob& job : jobs_) {
-    const float* src = file_.find(job.name)->f32();
+    const float* src = file_.find(job.name)->f32() + job.row_begin * job.cols;
     float* dst = storage + job.offset;
-    // dst is cols x rows: dst[k * rows + n] = W[n][k].
-    for (int64_t n = 0; n < job.rows; ++n)
-      for (int64_t k = 0; k < job.cols; ++k) dst[k * job.rows + n] = src[n * job.cols + k];
-    for (size_t i = 0; i < job.targets.size(); ++i) job.targets[i]->wt = dst + job.column_offsets[i];
+    kernels::pack_b_from_rows(src, job.cols, job.rows, job.cols, nr_, dst);
+    job.target->packed = dst;
   }
 }
 

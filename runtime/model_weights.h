@@ -3,10 +3,10 @@
 //
 // Convolution weights and all biases / norms point into the file mapping
 // (read-only, 64-byte aligned, never copied). Linear weights are repacked
-// once into the arena's permanent section as W^T (in x out, row-major), the B
-// operand of kernels/gemm; q/k/v of an attention share one packed in_proj
-// (in x 3F) and address it by column offset (ldb = 3F). Pointers stay valid
-// for the Engine's lifetime.
+// once into the arena's permanent section in the panel layout of the kernel
+// table's packed GEMM (kernels/gemm/packed_gemm.h, panel width nr); an
+// attention's in_proj is packed as q (rows 0..F) and k|v (rows F..3F), so
+// that each starts on a panel. Pointers stay valid for the Engine's lifetime.
 #pragma once
 
 #include <cstdint>
@@ -19,9 +19,8 @@
 namespace i2a::runtime {
 
 struct LinearW {
-  const float* wt = nullptr;  // packed W^T: in x ldb, columns [0, out)
-  int64_t ldb = 0;
-  const float* bias = nullptr;  // out, may be nullptr
+  const float* packed = nullptr;  // W^T in panels of nr (pack_b_from_rows)
+  const float* bias = nullptr;    // out, may be nullptr
   int64_t in = 0, out = 0;
 };
 
@@ -37,7 +36,7 @@ struct NormW {
 };
 
 struct MhaW {
-  LinearW q, k, v, kv, out;  // kv: k and v side by side (2F columns)
+  LinearW q, kv, out;  // kv: k and v side by side (2F columns)
 };
 
 struct AttnLayerW {  // RelativeCrossAttentionLayer
@@ -100,7 +99,8 @@ struct ModelWeights {
 // Binds every tensor; linear weights get pack jobs. Errors name the tensor.
 class WeightBinder {
  public:
-  explicit WeightBinder(const model_format::PolicyFile& file) : file_(file) {}
+  // nr: panel width of the packed GEMM the weights will be used with.
+  WeightBinder(const model_format::PolicyFile& file, int64_t nr) : file_(file), nr_(nr) {}
   Status bind(ModelWeights* w);
   // Floats of packed storage needed (call after bind).
   int64_t packed_floats() const { return packed_floats_; }
@@ -110,12 +110,13 @@ class WeightBinder {
 
  private:
   struct PackJob {
-    std::string name;  // tensor
-    int64_t rows = 0, cols = 0;  // (out, in) of the stored weight
+    std::string name;            // tensor (out x in, row-major)
+    int64_t row_begin = 0;       // first output row packed
+    int64_t rows = 0, cols = 0;  // rows packed, in
     int64_t offset = 0;          // floats into storage
-    std::vector<LinearW*> targets;
-    std::vector<int64_t> column_offsets;
+    LinearW* target = nullptr;
   };
+  void add_job(const std::string& name, int64_t row_begin, int64_t rows, int64_t cols, LinearW* target);
   Result<const model_format::TensorView*> tensor(const std::string& name, std::vector<uint64_t> shape);
   Status linear(const std::string& prefix, int64_t out, int64_t in, bool bias, LinearW* w);
   Status conv(const std::string& prefix, int64_t out, int64_t in, int64_t k, ConvW* w);
@@ -126,6 +127,7 @@ class WeightBinder {
                   std::vector<ParallelLayerW>* out);
 
   const model_format::PolicyFile& file_;
+  int64_t nr_ = 1;
   std::vector<PackJob> jobs_;
   int64_t packed_floats_ = 0;
 };

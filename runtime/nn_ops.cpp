@@ -34,12 +34,31 @@ kernels::GemmFn gemm_for(const kernels::KernelTable& k, Precision p) {
   return k.gemm_f32;
 }
 
-int64_t padded_head_dim(int64_t head_dim) { return (head_dim + 7) / 8 * 8; }
-
-AttentionScratchSize attention_scratch_size(int64_t head_dim, int64_t max_queries, int64_t max_keys,
+AttentionScratchSize attention_scratch_size(const kernels::KernelTable& k, int64_t head_dim, int64_t max_keys,
                                             int64_t max_scores) {
-  const int64_t hp = padded_head_dim(head_dim);
-  return {head_dim * max_keys, max_keys * hp, max_scores, max_queries * hp};
+  return {kernels::packed_b_floats(head_dim, max_keys, k.gemm_packed.nr),
+          kernels::packed_b_floats(max_keys, head_dim, k.gemm_packed_narrow.nr), max_scores};
+}
+
+void packed_gemm(const OpContext& ctx, const kernels::PackedGemm& kernel, const kernels::PackedGemmArgs& g) {
+  const int64_t macs = g.M * g.N * g.K;
+  if (ctx.pool == nullptr || ctx.pool->threads() == 1 || macs < kParallelMacs) {
+    kernel.fn(g, {0, g.M, 0, g.N});
+    return;
+  }
+  // Split rows, or columns at a panel boundary when there are few rows
+  // (each element's arithmetic does not depend on the split).
+  const int64_t panels = (g.N + kernel.nr - 1) / kernel.nr;
+  auto task = [&](int part, int parts) {
+    if (g.M >= 8 * parts || panels < parts) {
+      const int64_t m0 = g.M * part / parts, m1 = g.M * (part + 1) / parts;
+      kernel.fn(g, {m0, m1, 0, g.N});
+    } else {
+      const int64_t p0 = panels * part / parts, p1 = panels * (part + 1) / parts;
+      kernel.fn(g, {0, g.M, p0 * kernel.nr, std::min(p1 * kernel.nr, g.N)});
+    }
+  };
+  ctx.pool->run(task);
 }
 
 void gemm(const OpContext& ctx, const kernels::GemmArgs& g) {
@@ -66,19 +85,19 @@ void gemm(const OpContext& ctx, const kernels::GemmArgs& g) {
 
 void linear(const OpContext& ctx, const LinearW& w, const float* x, int64_t ldx, int64_t rows, float* y,
             int64_t ldy, bool relu) {
-  kernels::GemmArgs g;
+  // Every Linear is of the fma_k256 contract (the reference BLAS's order).
+  kernels::PackedGemmArgs g;
   g.M = rows;
   g.N = w.out;
   g.K = w.in;
   g.a = x;
   g.lda = ldx;
-  g.b = w.wt;
-  g.ldb = w.ldb;
+  g.bp = w.packed;
   g.c = y;
   g.ldc = ldy;
   g.bias_n = w.bias;
   g.relu = relu;
-  gemm(ctx, g);
+  packed_gemm(ctx, ctx.k->gemm_packed, g);
 }
 
 void layernorm(const OpContext& ctx, const NormW& w, const float* x, int64_t rows, int64_t f, float* y) {
@@ -122,47 +141,40 @@ void avgpool(const OpContext& ctx, const float* x, int64_t channels, int64_t hei
 void attention(const OpContext& ctx, int64_t heads, int64_t t, int64_t s, int64_t f, const float* q,
                int64_t ldq, const float* k, int64_t ldk, const float* v, int64_t ldv, float* out,
                const AttentionScratch& scratch) {
+  // Per head: scores = q_h k_h^T (fma_k256 over the head dim), softmax rows,
+  // out_h = P v_h (fma_k256 over the keys), both packed GEMMs with the
+  // head's keys / values packed once per call; the same per-element
+  // arithmetic as the unpacked fma_k256 GEMM.
   const int64_t hd = f / heads;
-  const int64_t hp = padded_head_dim(hd);
-  const kernels::GemmFn fn = gemm_for(*ctx.k, ctx.precision);
+  const kernels::PackedGemm& wide = ctx.k->gemm_packed;
+  const kernels::PackedGemm& narrow = ctx.k->gemm_packed_narrow;
   auto one_head = [&](int64_t h, int slot) {
-    float* kt = scratch.kt[slot];
+    float* kp = scratch.kt[slot];
     float* vp = scratch.vpad[slot];
     float* sc = scratch.scores[slot];
-    float* op = scratch.outp[slot];
-    for (int64_t j = 0; j < s; ++j) {
-      const float* kr = k + j * ldk + h * hd;
-      const float* vr = v + j * ldv + h * hd;
-      for (int64_t d = 0; d < hd; ++d) kt[d * s + j] = kr[d];
-      float* vo = vp + j * hp;
-      for (int64_t d = 0; d < hd; ++d) vo[d] = vr[d];
-      for (int64_t d = hd; d < hp; ++d) vo[d] = 0.0f;
-    }
-    kernels::GemmArgs g;
+    kernels::pack_b_from_rows(k + h * hd, ldk, s, hd, wide.nr, kp);
+    kernels::pack_b_from_cols(v + h * hd, ldv, s, hd, narrow.nr, vp);
+    kernels::PackedGemmArgs g;
     g.M = t;
     g.N = s;
     g.K = hd;
     g.a = q + h * hd;
     g.lda = ldq;
-    g.b = kt;
-    g.ldb = s;
+    g.bp = kp;
     g.c = sc;
     g.ldc = s;
-    fn(g, {0, t, 0, s});
+    wide.fn(g, {0, t, 0, s});
     ctx.k->softmax_rows(sc, s, s, 0, t);
-    kernels::GemmArgs p;
+    kernels::PackedGemmArgs p;
     p.M = t;
-    p.N = hp;
+    p.N = hd;
     p.K = s;
     p.a = sc;
     p.lda = s;
-    p.b = vp;
-    p.ldb = hp;
-    p.c = op;
-    p.ldc = hp;
-    fn(p, {0, t, 0, hp});
-    for (int64_t i = 0; i < t; ++i)
-      for (int64_t d = 0; d < hd; ++d) out[i * f + h * hd + d] = op[i * hp + d];
+    p.bp = vp;
+    p.c = out + h * hd;
+    p.ldc = f;
+    narrow.fn(p, {0, t, 0, hd});
   };
   if (ctx.pool == nullptr || ctx.pool->threads() == 1 || t * s * hd * heads < kParallelMacs) {
     for (int64_t h = 0; h < heads; ++h) one_head(h, 0);

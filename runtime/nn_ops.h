@@ -28,18 +28,16 @@ struct OpContext {
   Precision precision = Precision::kF32;
 };
 
-// Per-thread scratch of attention(): sized by attention_scratch_floats().
+// Per-thread scratch of attention(): sized by attention_scratch_size().
 struct AttentionScratch {
-  float* kt[2] = {nullptr, nullptr};      // head_dim x max_keys
-  float* vpad[2] = {nullptr, nullptr};    // max_keys x padded head_dim
+  float* kt[2] = {nullptr, nullptr};      // one head's keys, packed (panels over keys)
+  float* vpad[2] = {nullptr, nullptr};    // one head's values, packed (narrow panels)
   float* scores[2] = {nullptr, nullptr};  // max_queries x max_keys
-  float* outp[2] = {nullptr, nullptr};    // max_queries x padded head_dim
 };
-int64_t padded_head_dim(int64_t head_dim);
 struct AttentionScratchSize {
-  int64_t kt, vpad, scores, outp;  // floats per thread
+  int64_t kt, vpad, scores;  // floats per thread
 };
-AttentionScratchSize attention_scratch_size(int64_t head_dim, int64_t max_queries, int64_t max_keys,
+AttentionScratchSize attention_scratch_size(const kernels::KernelTable& k, int64_t head_dim, int64_t max_keys,
                                             int64_t max_scores);
 
 void gemm(const OpContext& ctx, const kernels::GemmArgs& g);

@@ -65,7 +65,8 @@ Status Engine::prepare(const EngineOptions& options) {
       return st;
     }
   }
-  core.kernels = &kernels::kernel_table();
+  core.table = std::make_unique<kernels::KernelTable>(kernels::kernel_table());
+  core.kernels = core.table.get();
   core.options = options;
   const model_format::PolicyConfig& c = core.policy->config();
 
@@ -97,7 +98,7 @@ Status Engine::prepare(const EngineOptions& options) {
   compute_backbone_sizes(&d);
   core.bounds = make_bounds(c.bounds_min, c.bounds_max);
 
-  WeightBinder binder(*core.policy);
+  WeightBinder binder(*core.policy, core.kernels->gemm_packed.nr);
   {
     Status st = binder.bind(&core.w);
     if (!st.is_ok()) {
@@ -159,16 +160,14 @@ Status Engine::prepare(const EngineOptions& options) {
   req(&b.cross_kv, "cross_kv", static_cast<int64_t>(core.w.cross_attn.attn.size()) * B * N * 2 * F, 1, 2);
   req(&b.grip_time, "gripper_time", B * F, 1, 2);
   req(&b.tpos, "traj_pos", L * F, 1, 2);
-  const int64_t max_q = std::max({N, S, d.nhist});
   const int64_t max_k = std::max({N, S, d.tok});
   const int64_t max_scores = std::max({N * std::max<int64_t>(d.tok, 1), d.nhist * N, L * N, S * S});
-  const AttentionScratchSize as = attention_scratch_size(d.hd, max_q, max_k, max_scores);
+  const AttentionScratchSize as = attention_scratch_size(*core.kernels, d.hd, max_k, max_scores);
   const int slots_attn = options.threads == 2 ? 2 : 1;
   for (int i = 0; i < slots_attn; ++i) {
     req(&b.attn_kt[i], "attn_kt", as.kt, 1, 2);
     req(&b.attn_vpad[i], "attn_vpad", as.vpad, 1, 2);
     req(&b.attn_scores[i], "attn_scores", as.scores, 1, 2);
-    req(&b.attn_outp[i], "attn_outp", as.outp, 1, 2);
   }
   const int64_t head_rows = std::max(S, d.T);
   req(&b.x9, "x9", B * L * 9, 2, 2);
@@ -221,7 +220,6 @@ Status Engine::prepare(const EngineOptions& options) {
     b.attn_kt[1] = b.attn_kt[0];
     b.attn_vpad[1] = b.attn_vpad[0];
     b.attn_scores[1] = b.attn_scores[0];
-    b.attn_outp[1] = b.attn_outp[0];
   }
   core.report.total_bytes = core.arena->size();
   core.report.packed_weight_bytes = align_up(static_cast<size_t>(binder.packed_floats()) * 4) + align_up(static_cast<size_t>(d.T * F) * 4);

@@ -14,5 +14,9 @@ namespace i2a::kernels {
 using SoftmaxFn = void (*)(float* x, int64_t n, int64_t ld, int64_t row_begin, int64_t row_end);
 
 void softmax_rows_scalar(float* x, int64_t n, int64_t ld, int64_t row_begin, int64_t row_end);
+// Same bits as the scalar kernel (softmax_vector.inc says why).
+void softmax_rows_avx2(float* x, int64_t n, int64_t ld, int64_t row_begin, int64_t row_end);
+void softmax_rows_avx512(float* x, int64_t n, int64_t ld, int64_t row_begin, int64_t row_end);
+void softmax_rows_neon(float* x, int64_t n, int64_t ld, int64_t row_begin, int64_t row_end);
 
 }  // namespace i2a::kernels

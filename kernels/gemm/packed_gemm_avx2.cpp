@@ -1,0 +1,57 @@
+// AVX2 + FMA packed micro-kernels (contract in packed_gemm.h), compiled with
+// -mavx2 -mfma (per-file flags) and selected only on CPUs with both.
+//   6 x 16: 12 ymm accumulators, 2 panel loads + 6 broadcasts per k;
+//   12 x 8: 12 accumulators, for N <= 8 per panel (attention values).
+// Same per-lane operations as the portable kernel, hence the same bits.
+#include <immintrin.h>
+
+#include "kernels/gemm/packed_gemm.h"
+#include "kernels/gemm/packed_gemm_driver.inc"
+
+namespace i2a::kernels {
+namespace {
+
+template <int MRmax, int NV>
+struct Avx2Micro {
+  static constexpr int kMR = MRmax;
+  static constexpr int kNR = 8 * NV;
+  template <int R>
+  static void tile(int64_t kc, const float* a, int64_t lda, const float* bp, float* c, int64_t ldc,
+                   const float* start, bool first, bool relu) {
+    __m256 acc[R][NV];
+    for (int i = 0; i < R; ++i)
+      for (int j = 0; j < NV; ++j) acc[i][j] = _mm256_setzero_ps();
+    for (int64_t k = 0; k < kc; ++k) {
+      __m256 b[NV];
+      for (int j = 0; j < NV; ++j) b[j] = _mm256_loadu_ps(bp + k * kNR + 8 * j);
+      for (int i = 0; i < R; ++i) {
+        const __m256 av = _mm256_broadcast_ss(a + i * lda + k);
+        for (int j = 0; j < NV; ++j) acc[i][j] = _mm256_fmadd_ps(av, b[j], acc[i][j]);
+      }
+    }
+    const __m256 zero = _mm256_setzero_ps();
+    __m256 s[NV];
+    for (int j = 0; j < NV; ++j) s[j] = start != nullptr ? _mm256_loadu_ps(start + 8 * j) : zero;
+    for (int i = 0; i < R; ++i) {
+      float* out = c + i * ldc;
+      for (int j = 0; j < NV; ++j) {
+        const __m256 base = first ? s[j] : _mm256_loadu_ps(out + 8 * j);
+        __m256 v = _mm256_add_ps(base, acc[i][j]);
+        if (relu) v = _mm256_blendv_ps(v, zero, _mm256_cmp_ps(v, zero, _CMP_LT_OQ));
+        _mm256_storeu_ps(out + 8 * j, v);
+      }
+    }
+  }
+};
+
+}  // namespace
+
+void gemm_f32_fma_k256_packed_6x16_avx2(const PackedGemmArgs& args, const GemmRange& range) {
+  packed_gemm_driver<Avx2Micro<6, 2>>(args, range);
+}
+
+void gemm_f32_fma_k256_packed_12x8_avx2(const PackedGemmArgs& args, const GemmRange& range) {
+  packed_gemm_driver<Avx2Micro<12, 1>>(args, range);
+}
+
+}  // namespace i2a::kernels

@@ -1,0 +1,61 @@
+// AVX-512F packed micro-kernels (contract in packed_gemm.h), compiled with
+// -mavx512f -mfma (per-file flags, kernels/CMakeLists.txt) and selected only
+// when the CPU and OS support AVX-512 (dispatch.cpp).
+//   12 x 32: 24 zmm accumulators, 2 panel loads + 12 broadcasts per k
+//            (weights: N = 120, 240, 360 are 94 % full panels);
+//   16 x 16: 16 accumulators, for N <= 16 (attention values, head dim 15).
+// Each lane performs the portable kernel's operations (one FMA per k from
+// zero, start + acc or C + acc per 256-k block, ReLU by compare-and-select),
+// so the bits are identical.
+#include <immintrin.h>
+
+#include "kernels/gemm/packed_gemm.h"
+#include "kernels/gemm/packed_gemm_driver.inc"
+
+namespace i2a::kernels {
+namespace {
+
+template <int MRmax, int NV>
+struct Avx512Micro {
+  static constexpr int kMR = MRmax;
+  static constexpr int kNR = 16 * NV;
+  template <int R>
+  static void tile(int64_t kc, const float* a, int64_t lda, const float* bp, float* c, int64_t ldc,
+                   const float* start, bool first, bool relu) {
+    __m512 acc[R][NV];
+    for (int i = 0; i < R; ++i)
+      for (int j = 0; j < NV; ++j) acc[i][j] = _mm512_setzero_ps();
+    for (int64_t k = 0; k < kc; ++k) {
+      __m512 b[NV];
+      for (int j = 0; j < NV; ++j) b[j] = _mm512_loadu_ps(bp + k * kNR + 16 * j);
+      for (int i = 0; i < R; ++i) {
+        const __m512 av = _mm512_set1_ps(a[i * lda + k]);
+        for (int j = 0; j < NV; ++j) acc[i][j] = _mm512_fmadd_ps(av, b[j], acc[i][j]);
+      }
+    }
+    const __m512 zero = _mm512_setzero_ps();
+    __m512 s[NV];
+    for (int j = 0; j < NV; ++j) s[j] = start != nullptr ? _mm512_loadu_ps(start + 16 * j) : zero;
+    for (int i = 0; i < R; ++i) {
+      float* out = c + i * ldc;
+      for (int j = 0; j < NV; ++j) {
+        const __m512 base = first ? s[j] : _mm512_loadu_ps(out + 16 * j);
+        __m512 v = _mm512_add_ps(base, acc[i][j]);
+        if (relu) v = _mm512_mask_blend_ps(_mm512_cmp_ps_mask(v, zero, _CMP_LT_OQ), v, zero);
+        _mm512_storeu_ps(out + 16 * j, v);
+      }
+    }
+  }
+};
+
+}  // namespace
+
+void gemm_f32_fma_k256_packed_12x32_avx512(const PackedGemmArgs& args, const GemmRange& range) {
+  packed_gemm_driver<Avx512Micro<12, 2>>(args, range);
+}
+
+void gemm_f32_fma_k256_packed_16x16_avx512(const PackedGemmArgs& args, const GemmRange& range) {
+  packed_gemm_driver<Avx512Micro<16, 1>>(args, range);
+}
+
+}  // namespace i2a::kernels

@@ -1,0 +1,56 @@
+// NEON (aarch64) packed micro-kernels (contract in packed_gemm.h). AdvSIMD
+// is part of the aarch64 base ISA, so no extra flag is needed.
+//   6 x 16: 24 q-register accumulators, 4 panel loads + 6 broadcasts per k;
+//   12 x 8: 24 accumulators, for N <= 8 per panel (attention values).
+// vfmaq_f32 is a fused multiply-add per lane, the portable kernel's std::fma:
+// the same bits.
+#include <arm_neon.h>
+
+#include "kernels/gemm/packed_gemm.h"
+#include "kernels/gemm/packed_gemm_driver.inc"
+
+namespace i2a::kernels {
+namespace {
+
+template <int MRmax, int NV>
+struct NeonMicro {
+  static constexpr int kMR = MRmax;
+  static constexpr int kNR = 4 * NV;
+  template <int R>
+  static void tile(int64_t kc, const float* a, int64_t lda, const float* bp, float* c, int64_t ldc,
+                   const float* start, bool first, bool relu) {
+    float32x4_t acc[R][NV];
+    for (int i = 0; i < R; ++i)
+      for (int j = 0; j < NV; ++j) acc[i][j] = vdupq_n_f32(0.0f);
+    for (int64_t k = 0; k < kc; ++k) {
+      float32x4_t b[NV];
+      for (int j = 0; j < NV; ++j) b[j] = vld1q_f32(bp + k * kNR + 4 * j);
+      for (int i = 0; i < R; ++i) {
+        const float32x4_t av = vld1q_dup_f32(a + i * lda + k);
+        for (int j = 0; j < NV; ++j) acc[i][j] = vfmaq_f32(acc[i][j], av, b[j]);
+      }
+    }
+    const float32x4_t zero = vdupq_n_f32(0.0f);
+    for (int i = 0; i < R; ++i) {
+      float* out = c + i * ldc;
+      for (int j = 0; j < NV; ++j) {
+        const float32x4_t base = first ? (start != nullptr ? vld1q_f32(start + 4 * j) : zero) : vld1q_f32(out + 4 * j);
+        float32x4_t v = vaddq_f32(base, acc[i][j]);
+        if (relu) v = vbslq_f32(vcltq_f32(v, zero), zero, v);
+        vst1q_f32(out + 4 * j, v);
+      }
+    }
+  }
+};
+
+}  // namespace
+
+void gemm_f32_fma_k256_packed_6x16_neon(const PackedGemmArgs& args, const GemmRange& range) {
+  packed_gemm_driver<NeonMicro<6, 4>>(args, range);
+}
+
+void gemm_f32_fma_k256_packed_12x8_neon(const PackedGemmArgs& args, const GemmRange& range) {
+  packed_gemm_driver<NeonMicro<12, 2>>(args, range);
+}
+
+}  // namespace i2a::kernels
