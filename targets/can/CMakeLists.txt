@@ -15,9 +15,13 @@ add_library(i2a_target_can STATIC
   bus_fault.cpp
   can_arm.cpp
   simulated_motors.cpp
+  can_arm_kinematics.cpp
+  can_robot_target.cpp
 )
 target_include_directories(i2a_target_can PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(i2a_target_can PUBLIC i2a_common ${I2A_SOCKETCAN_LIBRARY} PRIVATE i2a_warnings)
+target_link_libraries(i2a_target_can
+  PUBLIC i2a_common i2a_target_common i2a_robot Eigen3::Eigen ${I2A_SOCKETCAN_LIBRARY}
+  PRIVATE i2a_warnings)
 
 # The simulated motors as a process on a real (v)can interface.
 add_executable(i2a-can-sim-motors sim_motors_main.cpp)

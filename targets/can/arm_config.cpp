@@ -337,10 +337,15 @@ class Parser {
       closed_seen_ = true;
       return number(key, v, &g.closed_rad);
     }
+    if (key == "max_width_m") {
+      I2A_RETURN_IF_ERROR(number(key, v, &g.max_width_m));
+      if (g.max_width_m <= 0.0 || g.max_width_m > 1.0) return err(where() + "max_width_m: expected a value in (0, 1]");
+      return Status::ok();
+    }
     if (key == "tool_xyz") return numbers(key, v, &g.tool_xyz);
     if (key == "tool_rpy") return numbers(key, v, &g.tool_rpy);
     return err(where() + "unknown key '" + key +
-               "' (expected the motor keys, open_rad, closed_rad, tool_xyz, tool_rpy)");
+               "' (expected the motor keys, open_rad, closed_rad, max_width_m, tool_xyz, tool_rpy)");
   }
 
   Status check_motor(const std::string& name, MotorConfig* m, const MotorSeen& seen) const {

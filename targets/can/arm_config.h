@@ -61,7 +61,8 @@ struct JointConfig {
 struct GripperConfig {
   bool present = false;
   MotorConfig motor;
-  double open_rad = 0.0, closed_rad = 0.0;  // motor angle (joint side) at width 1 and 0
+  double open_rad = 0.0, closed_rad = 0.0;  // motor angle (joint side) fully open / closed
+  double max_width_m = 0.08;                // opening at open_rad (width is linear in the angle)
   std::array<double, 3> tool_xyz{}, tool_rpy{};  // flange -> tool centre point
 };
 
