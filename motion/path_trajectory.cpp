@@ -107,12 +107,16 @@ Status PathTrajectory::plan(const JointPath& path, robot::RobotModel model, doub
   // (the rest of the path with V, A, J as chosen). A softer jerk makes the
   // stretch longer but gentler, so does a softer acceleration; a limit the
   // start state itself breaks is an error (the loop keeps the running chunk).
+  // The running motion was planned with limit_scale; the stretch that
+  // leaves it may use half of the remaining margin (the joint limits hold
+  // for any scale <= 1), so a motion at its planned speed can go on.
+  const double settle_scale = limit_scale + 0.5 * (1.0 - limit_scale);
   for (int attempt = 0; attempt < 60; ++attempt) {
     I2A_RETURN_IF_ERROR(profile_.plan(length, v0, a0, ProfileLimits{v_max, a_max, j_max}));
     const double peak = a0 > 0.0 ? v0 + 0.5 * a0 * a0 / j_max : v0;
     const double vs = std::max(peak, v_max), as = std::max(a_max, std::abs(a0));
     int joint = 0;
-    const Excess found = excess(region_bounds(path, model, 0.0, profile_.settle_s(), limit_scale), vs, as, j_max, &joint);
+    const Excess found = excess(region_bounds(path, model, 0.0, profile_.settle_s(), settle_scale), vs, as, j_max, &joint);
     if (found == Excess::kNone) return Status::ok();
     if (found == Excess::kAcceleration && a_max > 1e-3) {
       a_max *= 0.7;  // a gentler slow-down puts less acceleration on the curve

@@ -13,7 +13,10 @@
 // they hold for the 1 ms finite differences the Franka controller checks
 // (a k-th difference is a k-th derivative at some point in between).
 // Budget split: velocity up to the whole limit, half of the acceleration
-// and a third of the jerk for each term.
+// and a third of the jerk for each term. From a moving start (a blend), the
+// stretch until the profile has settled to V is checked separately with
+// its own top speed and acceleration, against half of the margin left by
+// limit_scale (so a motion at its planned speed can continue).
 //
 // Fixed size (holds the path by value), no allocation after plan();
 // sampling and stopping are noexcept and real-time safe.

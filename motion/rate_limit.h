@@ -8,6 +8,7 @@
 // any change as a limit intervention). Pure, fixed-size, noexcept.
 #pragma once
 
+#include "motion/joint_limits.h"
 #include "robot/joint_types.h"
 
 namespace i2a::motion {
@@ -18,10 +19,12 @@ struct CommandHistory {
 
 // Rate-limited joint position command. The caller refuses non-finite
 // commands before (a NaN here yields the last position).
+// `dt` is the time since the last command (longer after missed ticks).
 robot::JointVector limit_rate(robot::RobotModel model, const robot::JointVector& commanded,
-                              const CommandHistory& last) noexcept;
+                              const CommandHistory& last, double dt = kTickSeconds) noexcept;
 
 // Advances the history by one tick with the command actually sent.
-CommandHistory next_history(const robot::JointVector& sent, const CommandHistory& last) noexcept;
+CommandHistory next_history(const robot::JointVector& sent, const CommandHistory& last,
+                            double dt = kTickSeconds) noexcept;
 
 }  // namespace i2a::motion

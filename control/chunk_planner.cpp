@@ -1,0 +1,159 @@
+#include "control/chunk_planner.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <string>
+#include <thread>
+
+#include "motion/blend_start.h"
+
+namespace i2a::control {
+
+using robot::JointVector;
+using robot::kArmDof;
+
+namespace {
+
+double distance2(const JointVector& a, const JointVector& b) {
+  double d = 0.0;
+  for (int j = 0; j < kArmDof; ++j) d += (a[j] - b[j]) * (a[j] - b[j]);
+  return d;
+}
+
+// Squared distance from q to segment [a, b] and the segment parameter.
+double segment_distance2(const JointVector& a, const JointVector& b, const JointVector& q, double* t) {
+  double ab2 = 0.0, dot = 0.0;
+  for (int j = 0; j < kArmDof; ++j) {
+    ab2 += (b[j] - a[j]) * (b[j] - a[j]);
+    dot += (q[j] - a[j]) * (b[j] - a[j]);
+  }
+  *t = ab2 > 0.0 ? std::clamp(dot / ab2, 0.0, 1.0) : 0.0;
+  JointVector p;
+  for (int j = 0; j < kArmDof; ++j) p[j] = a[j] + *t * (b[j] - a[j]);
+  return distance2(p, q);
+}
+
+}  // namespace
+
+int first_unpassed_waypoint(const JointVector& observed_q, std::span<const JointVector> waypoints, const JointVector& q) {
+  int best = 0;
+  double best_d = 1e300;
+  for (size_t i = 0; i < waypoints.size(); ++i) {
+    double t = 0.0;
+    const double d = segment_distance2(i == 0 ? observed_q : waypoints[i - 1], waypoints[i], q, &t);
+    // Closest point on segment i: waypoint i is still ahead unless the
+    // closest point is its very end.
+    if (d < best_d) {
+      best_d = d;
+      best = t >= 1.0 ? static_cast<int>(i) + 1 : static_cast<int>(i);
+    }
+  }
+  return best;
+}
+
+const Chunk* ChunkPlanner::find(uint64_t id) const {
+  for (const Chunk& c : history_) {
+    if (c.id == id) return &c;
+  }
+  return nullptr;
+}
+
+Status ChunkPlanner::build(const motion::TrajectorySample& start, uint64_t based_on, int64_t switch_tick,
+                           std::span<const JointVector> waypoints, int first_kept,
+                           std::span<const std::pair<int, targets::GripperCommand>> gripper, Chunk* out) {
+  // Skip waypoints on top of the start (a zero-length first segment).
+  while (first_kept < static_cast<int>(waypoints.size()) &&
+         distance2(waypoints[first_kept], start.q) < motion::JointPath::kMinKnotDistance * motion::JointPath::kMinKnotDistance * 4) {
+    ++first_kept;
+  }
+  if (first_kept >= static_cast<int>(waypoints.size())) return Status::error("nothing left");
+  const auto kept = waypoints.subspan(static_cast<size_t>(first_kept));
+  motion::TimedStart timed;
+  I2A_RETURN_IF_ERROR(motion::blend_start(start, kept.front(), &timed));
+  motion::JointPath path;
+  I2A_RETURN_IF_ERROR(path.build(timed.path, kept));
+  if (verifier_ != nullptr) I2A_RETURN_IF_ERROR(verifier_->verify(path).with_context("collision check: "));
+  I2A_RETURN_IF_ERROR(out->trajectory.plan(path, config_.model, timed.v0, timed.a0, config_.limit_scale));
+  out->based_on = based_on;
+  out->switch_tick = switch_tick;
+  out->gripper_count = 0;
+  for (const auto& [index, command] : gripper) {
+    if (out->gripper_count >= Chunk::kMaxGripperActions) {
+      return Status::error("chunk: more than " + std::to_string(Chunk::kMaxGripperActions) + " gripper actions");
+    }
+    const int k = index - first_kept;
+    out->gripper[out->gripper_count++] = GripperAction{k < 0 ? 0.0 : path.waypoint_s(k), command};
+  }
+  return Status::ok();
+}
+
+Status ChunkPlanner::submit(std::span<const JointVector> waypoints, int64_t observation_tick, const JointVector& observed_q,
+                            SubmitResult* result, std::span<const std::pair<int, targets::GripperCommand>> gripper) {
+  (void)observation_tick;  // the projection, not a delay estimate, finds what was passed
+  *result = SubmitResult{};
+  if (waypoints.empty()) return Status::error("chunk: no waypoint");
+  for (const auto& [index, command] : gripper) {
+    if (index < 0 || index >= static_cast<int>(waypoints.size())) {
+      return Status::error("chunk: gripper action at waypoint " + std::to_string(index) + " of " +
+                           std::to_string(waypoints.size()));
+    }
+  }
+  // Wait (not the loop: this thread) until the previous chunk is consumed.
+  for (int64_t waited = 0; loop_.chunks().size() > 0; ++waited) {
+    if (waited > config_.publish_timeout_ticks) return Status::error("chunk: the loop did not take the previous chunk");
+    std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  }
+  const LoopStatus status = loop_.status();
+  if (status.tick < 0) return Status::error("chunk: the loop has not started");
+  if (status.mode == ControlMode::kBrake) return Status::error("chunk: the loop is braking (watchdog); retry at rest");
+  Chunk* slot = loop_.chunks().begin_write();
+  if (slot == nullptr) return Status::error("chunk: mailbox full");
+  const int64_t switch_tick = status.tick + config_.lead_ticks;
+
+  motion::TrajectorySample at_switch;
+  const Chunk* base = status.active_id != 0 ? find(status.active_id) : nullptr;
+  if (status.active_id != 0 && base == nullptr) {
+    return Status::error("chunk: the loop runs chunk " + std::to_string(status.active_id) + ", unknown to the planner");
+  }
+  if (base != nullptr) {
+    at_switch = base->trajectory.at(static_cast<double>(switch_tick - base->switch_tick) * motion::kTickSeconds);
+  } else {
+    at_switch.q = status.hold_q;
+  }
+  const int first_kept = first_unpassed_waypoint(observed_q, waypoints, at_switch.q);
+  result->dropped_waypoints = first_kept;
+  Status built = build(at_switch, status.active_id, switch_tick, waypoints, first_kept, gripper, slot);
+  result->blended = built.is_ok() && base != nullptr;
+  if (!built.is_ok() && built.message() == "nothing left") return Status::ok();  // already there
+  bool stop_first = false;
+  if (!built.is_ok() && base != nullptr && built.message().rfind("collision check: ", 0) != 0) {
+    // Cannot blend: the loop stops the running trajectory at the switch
+    // tick (its quickest stop, computed here exactly as the loop will) and
+    // the chunk starts at rest where the stop ends.
+    motion::PathTrajectory braked = base->trajectory;
+    braked.stop_from(static_cast<double>(switch_tick - base->switch_tick) * motion::kTickSeconds);
+    const int64_t end_tick =
+        base->switch_tick + static_cast<int64_t>(std::ceil(braked.duration() / motion::kTickSeconds)) + 1;
+    motion::TrajectorySample at_end = braked.at(static_cast<double>(std::max(end_tick, switch_tick) - base->switch_tick) *
+                                                motion::kTickSeconds);
+    const int kept_at_end = first_unpassed_waypoint(observed_q, waypoints, at_end.q);
+    built = build(at_end, status.active_id, std::max(end_tick, switch_tick), waypoints, kept_at_end, gripper, slot);
+    result->dropped_waypoints = kept_at_end;
+    if (!built.is_ok() && built.message() == "nothing left") return Status::ok();
+    stop_first = true;
+  }
+  slot->brake_tick = stop_first ? switch_tick : -1;
+  I2A_RETURN_IF_ERROR(built);
+  slot->id = next_id_++;
+
+  history_[history_next_] = *slot;
+  history_next_ = (history_next_ + 1) % kHistory;
+  result->id = slot->id;
+  result->stop_first = stop_first;
+  result->switch_tick = slot->switch_tick;
+  loop_.chunks().publish();
+  return Status::ok();
+}
+
+}  // namespace i2a::control

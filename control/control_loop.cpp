@@ -1,0 +1,193 @@
+#include "control/control_loop.h"
+
+#include <algorithm>
+#include <cmath>
+
+namespace i2a::control {
+
+using robot::JointVector;
+using robot::kArmDof;
+
+namespace {
+bool all_finite(const JointVector& v) {
+  for (double x : v) {
+    if (!std::isfinite(x)) return false;
+  }
+  return true;
+}
+}  // namespace
+
+LoopStatus ControlLoop::status() const noexcept {
+  LoopStatus out;
+  for (;;) {
+    const uint64_t before = status_seq_.load(std::memory_order_acquire);
+    if (before & 1U) continue;
+    out.tick = status_tick_.load(std::memory_order_relaxed);
+    out.active_id = status_id_.load(std::memory_order_relaxed);
+    out.active_start_tick = status_start_.load(std::memory_order_relaxed);
+    out.mode = static_cast<ControlMode>(status_mode_.load(std::memory_order_relaxed));
+    for (int j = 0; j < kArmDof; ++j) out.hold_q[j] = status_hold_[j].load(std::memory_order_relaxed);
+    std::atomic_thread_fence(std::memory_order_acquire);
+    if (status_seq_.load(std::memory_order_relaxed) == before) return out;
+  }
+}
+
+void ControlLoop::publish_status() noexcept {
+  const uint64_t seq = status_seq_.load(std::memory_order_relaxed);
+  status_seq_.store(seq + 1, std::memory_order_relaxed);
+  std::atomic_thread_fence(std::memory_order_release);
+  status_tick_.store(tick_, std::memory_order_relaxed);
+  status_id_.store(mode_ == ControlMode::kFollow ? active_id_ : 0, std::memory_order_relaxed);
+  status_start_.store(active_.switch_tick, std::memory_order_relaxed);
+  status_mode_.store(static_cast<uint8_t>(mode_), std::memory_order_relaxed);
+  for (int j = 0; j < kArmDof; ++j) status_hold_[j].store(hold_q_[j], std::memory_order_relaxed);
+  status_seq_.store(seq + 2, std::memory_order_release);
+}
+
+void ControlLoop::start_brake() noexcept {
+  if (mode_ != ControlMode::kFollow) return;
+  active_.trajectory.stop_from(static_cast<double>(tick_ - active_.switch_tick) * motion::kTickSeconds);
+  mode_ = ControlMode::kBrake;
+  counters_.brakes.fetch_add(1, std::memory_order_relaxed);
+}
+
+void ControlLoop::take_chunks() noexcept {
+  while (const Chunk* chunk = chunks_.front()) {
+    if (chunk->brake_tick >= 0 && braked_for_ != chunk->id) {
+      if (chunk->brake_tick > tick_) return;
+      const bool on_time = chunk->brake_tick == tick_;
+      if (on_time && mode_ == ControlMode::kFollow && chunk->based_on == active_id_) {
+        active_.trajectory.stop_from(static_cast<double>(tick_ - active_.switch_tick) * motion::kTickSeconds);
+        braked_for_ = chunk->id;
+      } else {
+        (on_time ? counters_.chunks_mismatched : counters_.chunks_stale).fetch_add(1, std::memory_order_relaxed);
+        counters_.last_consumed_id.store(chunk->id, std::memory_order_release);
+        chunks_.pop();
+        continue;
+      }
+    }
+    if (chunk->switch_tick > tick_) return;  // its time has not come
+    bool take = chunk->switch_tick == tick_;
+    if (!take) {
+      counters_.chunks_stale.fetch_add(1, std::memory_order_relaxed);
+      // Its stop-first brake ran: the running trajectory is no longer the
+      // one the planner knows; come to rest and hold (as the watchdog does).
+      if (braked_for_ == chunk->id && mode_ == ControlMode::kFollow) mode_ = ControlMode::kBrake;
+    } else {
+      const uint64_t base = mode_ == ControlMode::kFollow ? active_id_ : 0;
+      // From rest the chunk must start exactly at the hold pose; while
+      // following, from the trajectory it was planned on.
+      take = mode_ != ControlMode::kBrake && chunk->based_on == base &&
+             (base != 0 || chunk->trajectory.path().start().q == hold_q_);
+      if (!take) counters_.chunks_mismatched.fetch_add(1, std::memory_order_relaxed);
+    }
+    if (take) {
+      active_ = *chunk;
+      active_id_ = chunk->id;
+      mode_ = ControlMode::kFollow;
+      next_gripper_ = 0;
+      counters_.chunks_switched.fetch_add(1, std::memory_order_relaxed);
+    }
+    counters_.last_consumed_id.store(chunk->id, std::memory_order_release);
+    chunks_.pop();
+  }
+}
+
+void ControlLoop::fire_gripper(double s) noexcept {
+  while (next_gripper_ < active_.gripper_count && active_.gripper[next_gripper_].at_s <= s) {
+    if (targets::GripperCommand* slot = gripper_.begin_write()) {
+      *slot = active_.gripper[next_gripper_].command;
+      gripper_.publish();
+      counters_.gripper_actions.fetch_add(1, std::memory_order_relaxed);
+    }
+    ++next_gripper_;
+  }
+}
+
+targets::JointCommand ControlLoop::on_tick(const targets::RobotState& state, int elapsed) noexcept {
+  if (!started_) {
+    started_ = true;
+    tick_ = 0;
+    mode_ = ControlMode::kHold;
+    hold_q_ = state.q;
+    history_ = motion::CommandHistory{state.q, {}, {}};
+    active_id_ = 0;
+    seen_heartbeat_ = heartbeat_.load(std::memory_order_acquire);
+    heartbeat_tick_ = 0;
+    elapsed = 0;
+  } else {
+    if (elapsed < 1) elapsed = 1;
+    tick_ += elapsed;
+    if (elapsed > 1) {
+      counters_.missed_ticks.fetch_add(elapsed - 1, std::memory_order_relaxed);
+      counters_.overruns.fetch_add(1, std::memory_order_relaxed);
+      if (elapsed - 1 > counters_.longest_stall_ticks.load(std::memory_order_relaxed)) {
+        counters_.longest_stall_ticks.store(elapsed - 1, std::memory_order_relaxed);
+      }
+    }
+  }
+  counters_.ticks.fetch_add(1, std::memory_order_relaxed);
+
+  // Watchdog.
+  const uint64_t beat = heartbeat_.load(std::memory_order_acquire);
+  if (beat != seen_heartbeat_) {
+    seen_heartbeat_ = beat;
+    heartbeat_tick_ = tick_;
+  }
+  if (brake_requested_.exchange(false, std::memory_order_acq_rel) ||
+      (mode_ == ControlMode::kFollow && tick_ - heartbeat_tick_ > config_.heartbeat_timeout_ticks)) {
+    start_brake();
+  }
+
+  take_chunks();
+
+  JointVector q_c = hold_q_, dq_c{};
+  if (mode_ != ControlMode::kHold) {
+    const motion::TrajectorySample x =
+        active_.trajectory.at(static_cast<double>(tick_ - active_.switch_tick) * motion::kTickSeconds);
+    q_c = x.q;
+    dq_c = x.dq;
+    fire_gripper(x.s);
+    if (x.finished && mode_ == ControlMode::kBrake) {
+      mode_ = ControlMode::kHold;  // stopped: hold here; new chunks start from rest
+      hold_q_ = x.q;
+    } else if (x.finished) {
+      hold_q_ = x.q;  // at rest at the end: a successor may start from it
+    }
+  }
+  if (!all_finite(q_c)) {
+    counters_.non_finite_commands.fetch_add(1, std::memory_order_relaxed);
+    q_c = history_.q;
+    start_brake();
+  }
+  const double dt = motion::kTickSeconds * (elapsed > 0 ? elapsed : 1);
+  const JointVector limited = elapsed > 0 ? motion::limit_rate(config_.model, q_c, history_, dt) : q_c;
+  uint8_t was_limited = 0;
+  for (int j = 0; j < kArmDof; ++j) {
+    if (std::abs(limited[j] - q_c[j]) > 1e-12) was_limited = 1;
+  }
+  if (was_limited) counters_.limit_interventions.fetch_add(1, std::memory_order_relaxed);
+  history_ = elapsed > 0 ? motion::next_history(limited, history_, dt) : motion::CommandHistory{limited, {}, {}};
+
+  TickRecord record;
+  record.tick = tick_;
+  record.elapsed = elapsed;
+  record.chunk_id = mode_ == ControlMode::kHold ? 0 : active_id_;
+  record.mode = static_cast<uint8_t>(mode_);
+  record.limited = was_limited;
+  record.q = state.q;
+  record.q_c = limited;
+  record.dq_c = dq_c;
+  log_.record(record);
+  publish_status();
+
+  targets::JointCommand command;
+  command.q = limited;
+  const bool at_rest = mode_ == ControlMode::kHold ||
+                       (mode_ == ControlMode::kFollow &&
+                        static_cast<double>(tick_ - active_.switch_tick) * motion::kTickSeconds >= active_.trajectory.duration());
+  command.motion_finished = at_rest && finish_requested_.load(std::memory_order_acquire);
+  return command;
+}
+
+}  // namespace i2a::control

@@ -1,0 +1,33 @@
+#include "control/tick_log.h"
+
+#include <cerrno>
+#include <cstdio>
+#include <cstring>
+
+namespace i2a::control {
+
+Status TickLog::write_csv(const std::string& path, const std::string& reason) const {
+  std::FILE* f = std::fopen(path.c_str(), "w");
+  if (f == nullptr) return Status::error("tick log '" + path + "': cannot open: " + std::strerror(errno));
+  std::fprintf(f, "# %s\n# last %d of %lld ticks\ntick,elapsed,chunk,mode,limited", reason.c_str(), size(),
+               static_cast<long long>(next_));
+  for (const char* name : {"q", "q_c", "dq_c"}) {
+    for (int j = 1; j <= robot::kArmDof; ++j) std::fprintf(f, ",%s%d", name, j);
+  }
+  std::fprintf(f, "\n");
+  for (int i = 0; i < size(); ++i) {
+    const TickRecord& r = at(i);
+    std::fprintf(f, "%lld,%d,%llu,%d,%d", static_cast<long long>(r.tick), r.elapsed,
+                 static_cast<unsigned long long>(r.chunk_id), r.mode, r.limited);
+    for (const auto* v : {&r.q, &r.q_c, &r.dq_c}) {
+      for (double x : *v) std::fprintf(f, ",%.17g", x);
+    }
+    std::fprintf(f, "\n");
+  }
+  const bool ok = std::fflush(f) == 0;
+  std::fclose(f);
+  if (!ok) return Status::error("tick log '" + path + "': write failed");
+  return Status::ok();
+}
+
+}  // namespace i2a::control

@@ -1,0 +1,439 @@
+// The loop on the simulator: keypose (L = 1) and trajectory (L > 1) chunks,
+// chunk switches without a step in velocity or acceleration (also with
+// stale chunks, stale observations and a slow first inference), the
+// watchdog's stop inside the limits, the hold when a chunk runs out, the
+// error report after a stop, gripper actions. Every run is checked by the
+// controller's own finite differences (tests/motion/tick_check.h) and by
+// the simulator accepting every command. Seeds are printed on failure.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <memory>
+#include <fstream>
+#include <string>
+
+#include "common/splitmix64.h"
+#include "control/chunk_planner.h"
+#include "control/control_loop.h"
+#include "robot/franka_model.h"
+#include "targets/sim/sim_target.h"
+#include "tests/control/loop_driver.h"
+#include "tests/motion/tick_check.h"
+
+namespace i2a::control {
+namespace {
+
+using robot::JointVector;
+using robot::kArmDof;
+using robot::RobotModel;
+using testing::ScriptedLoop;
+
+JointVector offset(const JointVector& q, double d0, double d1 = 0, double d3 = 0, double d5 = 0) {
+  JointVector out = q;
+  out[0] += d0;
+  out[1] += d1;
+  out[3] += d3;
+  out[5] += d5;
+  return out;
+}
+
+void expect_inside(RobotModel model, const std::vector<JointVector>& commands) {
+  const auto check = motion::testing::check_ticks(model, commands);
+  EXPECT_TRUE(check.inside()) << check.describe();
+}
+
+double max_abs_diff(const JointVector& a, const JointVector& b) {
+  double m = 0.0;
+  for (int j = 0; j < kArmDof; ++j) m = std::max(m, std::abs(a[j] - b[j]));
+  return m;
+}
+
+TEST(ControlLoop, KeyposeFromRestReachesTheGoalAndHolds) {
+  for (RobotModel model : {RobotModel::kPanda, RobotModel::kFr3}) {
+    SCOPED_TRACE(robot::robot_model_name(model));
+    targets::SimConfig sim_config;
+    sim_config.model = model;
+    targets::SimTarget sim(sim_config);
+    ControlLoop loop(LoopConfig{model});
+    ChunkPlanner planner(loop, PlannerConfig{model});
+    const JointVector goal = offset(robot::kReadyPose, 0.4, -0.3, 0.5, 0.2);
+    uint64_t id = 0;
+    ScriptedLoop driver(loop, [&](int64_t tick, const targets::RobotState& s) {
+      loop.heartbeat();
+      if (tick == 5) {
+        SubmitResult r;
+        ASSERT_TRUE(planner.submit(std::span<const JointVector>(&goal, 1), tick, s.q, &r).is_ok());
+        id = r.id;
+      }
+    }, 4000);
+    ASSERT_EQ(sim.run(driver), targets::TargetError::kNone) << targets::target_error_name(sim.last_motion().error);
+    EXPECT_NE(id, 0u);
+    EXPECT_EQ(loop.counters().chunks_switched.load(), 1);
+    EXPECT_EQ(loop.counters().limit_interventions.load(), 0);
+    expect_inside(model, driver.commands);
+    EXPECT_LT(max_abs_diff(driver.commands.back(), goal), 1e-12);
+    // It holds at the goal to the end.
+    EXPECT_EQ(driver.commands[driver.commands.size() - 500], driver.commands.back());
+  }
+}
+
+// A policy following a smooth reference motion: every `period` ticks it
+// predicts L waypoints ahead, from an observation `delay` ticks old (the
+// arm's measured q then, from the simulator's state history).
+struct PolicyScript {
+  int64_t period = 100, first_at = 10, first_delay = 0;
+  int length = 8;
+  uint64_t seed = 1;
+  double noise = 0.005;
+  int64_t max_delay = 120;
+  int submitted = 0, refused = 0, blended = 0, dropped = 0;
+  std::vector<std::string> errors;
+
+  static JointVector reference(double t) {
+    JointVector q = robot::kReadyPose;
+    q[0] += 0.5 * std::sin(0.8 * t);
+    q[1] += 0.25 * std::sin(1.1 * t + 0.3) - 0.25 * std::sin(0.3);
+    q[3] += 0.3 * std::sin(0.9 * t);
+    q[5] += 0.2 * std::sin(1.3 * t);
+    q[6] += 0.4 * std::sin(0.7 * t);
+    return q;
+  }
+};
+
+void run_policy(RobotModel model, PolicyScript& policy, int64_t ticks, ScriptedLoop** out_driver, ControlLoop* loop,
+                targets::SimTarget* sim, targets::TargetError* error) {
+  ChunkPlanner planner(*loop, PlannerConfig{model});
+  SplitMix64 rng(policy.seed);
+  std::vector<targets::RobotState> history;
+  auto script = [&](int64_t tick, const targets::RobotState& s) {
+    loop->heartbeat();
+    history.push_back(s);
+    if (tick < policy.first_at || (tick - policy.first_at) % policy.period != 0) return;
+    if (loop->chunks().size() > 0) return;  // the previous one still waits for its tick
+    const int64_t delay = policy.submitted == 0 ? policy.first_delay
+                                                : static_cast<int64_t>(rng.below(static_cast<size_t>(policy.max_delay)));
+    const int64_t obs_tick = std::max<int64_t>(0, tick - delay);
+    const JointVector observed = history[static_cast<size_t>(std::min<int64_t>(obs_tick, static_cast<int64_t>(history.size()) - 1))].q;
+    std::vector<JointVector> waypoints;
+    for (int i = 1; i <= policy.length; ++i) {
+      JointVector q = PolicyScript::reference((static_cast<double>(obs_tick) + 150.0 * i) * 1e-3);
+      for (double& x : q) x += policy.noise * (2 * rng.uniform() - 1);
+      waypoints.push_back(q);
+    }
+    SubmitResult r;
+    const Status st = planner.submit(waypoints, obs_tick, observed, &r);
+    if (!st.is_ok()) {
+      ++policy.refused;
+      policy.errors.push_back(st.message());
+    } else if (r.id != 0) {
+      ++policy.submitted;
+      policy.blended += r.blended ? 1 : 0;
+      policy.dropped += r.dropped_waypoints;
+    }
+  };
+  auto* driver = new ScriptedLoop(*loop, script, ticks);
+  *error = sim->run(*driver);
+  *out_driver = driver;
+}
+
+TEST(ControlLoop, TrajectoryChunksSwitchWithoutAStepEvenWhenStale) {
+  for (RobotModel model : {RobotModel::kPanda, RobotModel::kFr3}) {
+    for (uint64_t seed = 1; seed <= 3; ++seed) {
+      SCOPED_TRACE(std::string(robot::robot_model_name(model)) + " seed " + std::to_string(seed));
+      targets::SimConfig sim_config;
+      sim_config.model = model;
+      sim_config.initial_q = PolicyScript::reference(0.0);
+      targets::SimTarget sim(sim_config);
+      ControlLoop loop(LoopConfig{model});
+      PolicyScript policy;
+      policy.seed = seed;
+      ScriptedLoop* driver = nullptr;
+      targets::TargetError error;
+      run_policy(model, policy, 6000, &driver, &loop, &sim, &error);
+      std::unique_ptr<ScriptedLoop> owned(driver);
+      ASSERT_EQ(error, targets::TargetError::kNone) << targets::target_error_name(error) << " joint "
+                                                     << sim.last_motion().joint << " value " << sim.last_motion().value;
+      EXPECT_TRUE(policy.errors.empty()) << policy.errors.front();
+      EXPECT_GE(loop.counters().chunks_switched.load(), 40);
+      // Joined in motion (not stopping first).
+      EXPECT_GE(policy.blended, policy.submitted - 2) << policy.blended << " of " << policy.submitted;
+      EXPECT_EQ(loop.counters().limit_interventions.load(), 0);
+      expect_inside(model, driver->commands);
+    }
+  }
+}
+
+TEST(ControlLoop, ASlowFirstInferenceStartsFromRestWithoutAJump) {
+  targets::SimConfig sim_config;
+  sim_config.initial_q = PolicyScript::reference(0.0);
+  targets::SimTarget sim(sim_config);
+  ControlLoop loop(LoopConfig{});
+  PolicyScript policy;
+  policy.first_at = 900;    // the first inference takes 0.9 s
+  policy.first_delay = 900;  // from the observation at tick 0
+  ScriptedLoop* driver = nullptr;
+  targets::TargetError error;
+  run_policy(RobotModel::kPanda, policy, 3000, &driver, &loop, &sim, &error);
+  std::unique_ptr<ScriptedLoop> owned(driver);
+  ASSERT_EQ(error, targets::TargetError::kNone) << targets::target_error_name(error);
+  EXPECT_GE(loop.counters().chunks_switched.load(), 15);
+  expect_inside(RobotModel::kPanda, driver->commands);
+  // Nothing moved before the first chunk's switch.
+  for (int k = 0; k < 900; ++k) EXPECT_EQ(driver->commands[static_cast<size_t>(k)], sim_config.initial_q);
+}
+
+TEST(ControlLoop, AChunkWhoseTickHasPassedIsDroppedAndTheMotionGoesOn) {
+  // Missed ticks jump the loop past a chunk's switch tick.
+  class JumpPacer final : public targets::TickPacer {
+   public:
+    int calls = 0;
+    int wait_next_tick() noexcept override { return ++calls == 1000 ? 15 : 1; }
+  } pacer;
+  targets::SimConfig sim_config;
+  sim_config.pacer = &pacer;
+  targets::SimTarget sim(sim_config);
+  ControlLoop loop(LoopConfig{});
+  PlannerConfig planner_config;
+  planner_config.lead_ticks = 10;
+  ChunkPlanner planner(loop, planner_config);
+  const JointVector a = offset(robot::kReadyPose, 0.6, 0.2), b = offset(robot::kReadyPose, -0.2, 0.3, 0.3);
+  int stale_submitted = 0;
+  ScriptedLoop driver(loop, [&](int64_t tick, const targets::RobotState& s) {
+    loop.heartbeat();
+    SubmitResult r;
+    if (tick == 5) {
+      ASSERT_TRUE(planner.submit(std::span<const JointVector>(&a, 1), tick, s.q, &r).is_ok());
+    }
+    if (tick == 995) {  // its switch tick 1005 is jumped over (ticks 1000 -> 1014)
+      ASSERT_TRUE(planner.submit(std::span<const JointVector>(&b, 1), tick, s.q, &r).is_ok());
+      ++stale_submitted;
+    }
+    if (tick == 1100 && loop.chunks().size() == 0) {  // re-planned from the newer state
+      ASSERT_TRUE(planner.submit(std::span<const JointVector>(&b, 1), tick, s.q, &r).is_ok());
+      EXPECT_TRUE(r.blended);
+    }
+  }, 6000);
+  ASSERT_EQ(sim.run(driver), targets::TargetError::kNone) << targets::target_error_name(sim.last_motion().error);
+  EXPECT_EQ(stale_submitted, 1);
+  EXPECT_EQ(loop.counters().chunks_stale.load(), 1);
+  EXPECT_EQ(loop.counters().chunks_switched.load(), 2);
+  EXPECT_EQ(loop.counters().missed_ticks.load(), 14);
+  EXPECT_LT(max_abs_diff(driver.commands.back(), b), 1e-12);
+}
+
+// The arm moves towards `far`; a chunk predicted from an observation 0.4 s
+// old (tick 100, handed over at 500) lists points along the same line, the
+// first ones behind the arm by now, then turns by `turn` on joint 4.
+SubmitResult stale_chunk_run(double turn, ScriptedLoop** out, ControlLoop* loop, targets::SimTarget* sim,
+                             targets::TargetError* error) {
+  auto planner = std::make_shared<ChunkPlanner>(*loop, PlannerConfig{});
+  const JointVector start = robot::kReadyPose, far = offset(robot::kReadyPose, 1.5, 0.5);
+  auto stale = std::make_shared<SubmitResult>();
+  auto self = std::make_shared<ScriptedLoop*>(nullptr);
+  auto* driver = new ScriptedLoop(*loop, [=](int64_t tick, const targets::RobotState& s) {
+    loop->heartbeat();
+    SubmitResult r;
+    if (tick == 5) {
+      ASSERT_TRUE(planner->submit(std::span<const JointVector>(&far, 1), tick, s.q, &r).is_ok());
+    }
+    if (tick == 500) {
+      const JointVector observed = (*self)->states[100].q;
+      std::vector<JointVector> waypoints;
+      for (int i = 1; i <= 9; ++i) {
+        JointVector q;
+        for (int j = 0; j < kArmDof; ++j) q[j] = start[j] + (far[j] - start[j]) * 0.1 * i;
+        waypoints.push_back(q);
+      }
+      waypoints.push_back(offset(waypoints.back(), 0.15, 0.05, turn));
+      ASSERT_TRUE(planner->submit(waypoints, 100, observed, stale.get()).is_ok());
+    }
+  }, 4000);
+  *self = driver;
+  *error = sim->run(*driver);
+  *out = driver;
+  return *stale;
+}
+
+TEST(ControlLoop, AStaleChunkOnAMovingArmDropsWhatWasPassed) {
+  targets::SimTarget sim(targets::SimConfig{});
+  ControlLoop loop(LoopConfig{});
+  ScriptedLoop* driver = nullptr;
+  targets::TargetError error;
+  const SubmitResult stale = stale_chunk_run(0.02, &driver, &loop, &sim, &error);
+  std::unique_ptr<ScriptedLoop> owned(driver);
+  ASSERT_EQ(error, targets::TargetError::kNone) << targets::target_error_name(sim.last_motion().error);
+  EXPECT_GE(stale.dropped_waypoints, 3);
+  EXPECT_TRUE(stale.blended);
+  EXPECT_EQ(loop.counters().chunks_switched.load(), 2);
+  expect_inside(RobotModel::kPanda, driver->commands);
+}
+
+TEST(ControlLoop, AChunkTheMotionCannotBlendIntoStartsAfterAStop) {
+  targets::SimTarget sim(targets::SimConfig{});
+  ControlLoop loop(LoopConfig{});
+  ScriptedLoop* driver = nullptr;
+  targets::TargetError error;
+  const SubmitResult stale = stale_chunk_run(0.6, &driver, &loop, &sim, &error);
+  std::unique_ptr<ScriptedLoop> owned(driver);
+  ASSERT_EQ(error, targets::TargetError::kNone) << targets::target_error_name(sim.last_motion().error);
+  EXPECT_FALSE(stale.blended);
+  EXPECT_TRUE(stale.stop_first);
+  EXPECT_EQ(loop.counters().chunks_switched.load(), 2);
+  EXPECT_EQ(loop.counters().chunks_mismatched.load(), 0);
+  expect_inside(RobotModel::kPanda, driver->commands);
+  // At rest at the switch, then on to the chunk's end.
+  const size_t k = static_cast<size_t>(stale.switch_tick);
+  EXPECT_LT(max_abs_diff(driver->commands[k], driver->commands[k - 1]), 1e-12);
+  const JointVector end = offset(offset(robot::kReadyPose, 1.35, 0.45), 0.15, 0.05, 0.6);
+  EXPECT_LT(max_abs_diff(driver->commands.back(), end), 1e-12);
+}
+
+TEST(ControlLoop, WatchdogBrakesInsideTheLimitsWhenHeartbeatsStop) {
+  for (RobotModel model : {RobotModel::kPanda, RobotModel::kFr3}) {
+    SCOPED_TRACE(robot::robot_model_name(model));
+    targets::SimConfig sim_config;
+    sim_config.model = model;
+    targets::SimTarget sim(sim_config);
+    LoopConfig config{model};
+    config.heartbeat_timeout_ticks = 100;
+    ControlLoop loop(config);
+    ChunkPlanner planner(loop, PlannerConfig{model});
+    const JointVector goal = offset(robot::kReadyPose, 1.2, -0.4, 0.6, 0.4);
+    ScriptedLoop driver(loop, [&](int64_t tick, const targets::RobotState& s) {
+      if (tick < 400) loop.heartbeat();  // inference stops at 0.4 s
+      if (tick == 5) {
+        SubmitResult r;
+        ASSERT_TRUE(planner.submit(std::span<const JointVector>(&goal, 1), tick, s.q, &r).is_ok());
+      }
+    }, 3000);
+    ASSERT_EQ(sim.run(driver), targets::TargetError::kNone) << targets::target_error_name(sim.last_motion().error);
+    EXPECT_EQ(loop.counters().brakes.load(), 1);
+    expect_inside(model, driver.commands);
+    // Stopped short of the goal, at rest, holding.
+    EXPECT_GT(max_abs_diff(driver.commands.back(), goal), 0.01);
+    EXPECT_EQ(driver.commands[driver.commands.size() - 2], driver.commands.back());
+    EXPECT_EQ(loop.status().mode, ControlMode::kHold);
+  }
+}
+
+TEST(ControlLoop, RequestedBrakeAndRestartFromRest) {
+  targets::SimTarget sim(targets::SimConfig{});
+  ControlLoop loop(LoopConfig{});
+  ChunkPlanner planner(loop, PlannerConfig{});
+  const JointVector goal = offset(robot::kReadyPose, 1.0, 0.3), back = robot::kReadyPose;
+  std::string braking_error;
+  ScriptedLoop driver(loop, [&](int64_t tick, const targets::RobotState& s) {
+    loop.heartbeat();
+    SubmitResult r;
+    if (tick == 5) {
+      ASSERT_TRUE(planner.submit(std::span<const JointVector>(&goal, 1), tick, s.q, &r).is_ok());
+    }
+    if (tick == 300) loop.request_brake();  // e.g. the next chunk was rejected by the collision check
+    if (tick == 302) braking_error = planner.submit(std::span<const JointVector>(&back, 1), tick, s.q, &r).message();
+    if (tick == 2000) {
+      ASSERT_TRUE(planner.submit(std::span<const JointVector>(&back, 1), tick, s.q, &r).is_ok());
+    }
+  }, 5000);
+  ASSERT_EQ(sim.run(driver), targets::TargetError::kNone);
+  EXPECT_NE(braking_error.find("braking"), std::string::npos) << braking_error;
+  EXPECT_EQ(loop.counters().brakes.load(), 1);
+  EXPECT_EQ(loop.counters().chunks_switched.load(), 2);
+  expect_inside(RobotModel::kPanda, driver.commands);
+  EXPECT_LT(max_abs_diff(driver.commands.back(), back), 1e-12);
+}
+
+TEST(ControlLoop, ErrorReportWrittenAfterTheStop) {
+  // The loop believes it drives a Panda; the robot is an FR3 (lower
+  // acceleration limit): the simulator stops the motion with an error.
+  targets::SimConfig sim_config;
+  sim_config.model = RobotModel::kFr3;
+  targets::SimTarget sim(sim_config);
+  ControlLoop loop(LoopConfig{RobotModel::kPanda});
+  ChunkPlanner planner(loop, PlannerConfig{RobotModel::kPanda});
+  const JointVector goal = offset(robot::kReadyPose, 1.2);
+  ScriptedLoop driver(loop, [&](int64_t tick, const targets::RobotState& s) {
+    loop.heartbeat();
+    SubmitResult r;
+    if (tick == 5) {
+      ASSERT_TRUE(planner.submit(std::span<const JointVector>(&goal, 1), tick, s.q, &r).is_ok());
+    }
+  }, 3000);
+  const targets::TargetError error = sim.run(driver);
+  ASSERT_NE(error, targets::TargetError::kNone);
+  const std::string path = (std::filesystem::temp_directory_path() / "i2a_control_error_report.csv").string();
+  ASSERT_TRUE(loop.log().write_csv(path, targets::target_error_name(error)).is_ok());
+  std::ifstream in(path);
+  std::string first;
+  std::getline(in, first);
+  EXPECT_EQ(first, std::string("# ") + targets::target_error_name(error));
+  int lines = 0;
+  for (std::string line; std::getline(in, line);) ++lines;
+  EXPECT_EQ(lines, 2 + std::min<int>(static_cast<int>(driver.commands.size()), TickLog::kCapacity));  // comment, columns, ticks
+  std::filesystem::remove(path);
+  EXPECT_EQ(loop.log().at(loop.log().size() - 1).tick, driver.tick());
+}
+
+TEST(ControlLoop, GripperActionsFireWhereThePathPassesTheirWaypoint) {
+  targets::SimTarget sim(targets::SimConfig{});
+  ControlLoop loop(LoopConfig{});
+  ChunkPlanner planner(loop, PlannerConfig{});
+  const std::vector<JointVector> waypoints = {offset(robot::kReadyPose, 0.2), offset(robot::kReadyPose, 0.4)};
+  const std::vector<std::pair<int, targets::GripperCommand>> gripper = {
+      {1, targets::GripperCommand{targets::GripperCommand::Kind::kGrasp, 0.02}}};
+  int64_t fired_at = -1;
+  ScriptedLoop driver(loop, [&](int64_t tick, const targets::RobotState& s) {
+    loop.heartbeat();
+    SubmitResult r;
+    if (tick == 5) {
+      ASSERT_TRUE(planner.submit(waypoints, tick, s.q, &r, gripper).is_ok());
+    }
+    if (fired_at < 0 && loop.gripper_commands().front() != nullptr) {
+      fired_at = tick;
+      EXPECT_EQ(sim.gripper(*loop.gripper_commands().front()), targets::TargetError::kNone);
+      loop.gripper_commands().pop();
+    }
+  }, 3000);
+  ASSERT_EQ(sim.run(driver), targets::TargetError::kNone);
+  ASSERT_GT(fired_at, 0);
+  EXPECT_TRUE(sim.gripper_holding());
+  // It fired when the arm reached the second waypoint (the end here).
+  EXPECT_LT(max_abs_diff(driver.states[static_cast<size_t>(fired_at)].q, waypoints[1]), 1e-9);
+}
+
+TEST(ChunkPlanner, RejectsBadPredictionsWithANamedError) {
+  ControlLoop loop(LoopConfig{});
+  ChunkPlanner planner(loop, PlannerConfig{});
+  SubmitResult r;
+  const JointVector q = robot::kReadyPose;
+  EXPECT_NE(planner.submit({}, 0, q, &r).message().find("no waypoint"), std::string::npos);
+  EXPECT_NE(planner.submit(std::span<const JointVector>(&q, 1), 0, q, &r).message().find("not started"), std::string::npos);
+  // Started: a NaN waypoint is named.
+  targets::SimTarget sim(targets::SimConfig{});
+  std::string nan_error, gripper_error;
+  ScriptedLoop driver(loop, [&](int64_t tick, const targets::RobotState& s) {
+    if (tick != 3) return;
+    std::vector<JointVector> bad = {offset(q, 0.1), offset(q, 0.2)};
+    bad[1][2] = NAN;
+    nan_error = planner.submit(bad, tick, s.q, &r).message();
+    const std::vector<std::pair<int, targets::GripperCommand>> g = {{5, targets::GripperCommand{}}};
+    gripper_error = planner.submit(bad, tick, s.q, &r, g).message();
+  }, 10);
+  ASSERT_EQ(sim.run(driver), targets::TargetError::kNone);
+  EXPECT_NE(nan_error.find("waypoint 1 has a non-finite"), std::string::npos) << nan_error;
+  EXPECT_NE(gripper_error.find("gripper action at waypoint 5"), std::string::npos) << gripper_error;
+}
+
+TEST(ChunkPlanner, DropsTheWaypointsTheArmHasPassed) {
+  const JointVector observed{};
+  std::vector<JointVector> waypoints;
+  for (int i = 1; i <= 5; ++i) waypoints.push_back(JointVector{0.1 * i});
+  EXPECT_EQ(first_unpassed_waypoint(observed, waypoints, JointVector{0.0}), 0);
+  EXPECT_EQ(first_unpassed_waypoint(observed, waypoints, JointVector{0.05}), 0);
+  EXPECT_EQ(first_unpassed_waypoint(observed, waypoints, JointVector{0.25}), 2);
+  EXPECT_EQ(first_unpassed_waypoint(observed, waypoints, JointVector{0.6}), 5);
+}
+
+}  // namespace
+}  // namespace i2a::control
