@@ -8,9 +8,9 @@ i2a_add_gtest(can_socketpair_transport_test SOURCES can_socketpair_transport_tes
 i2a_add_gtest(can_arm_test SOURCES can_arm_test.cpp LIBS i2a_target_can Threads::Threads)
 
 # Static binaries for the test VM (no sanitizer runtime can be linked statically).
-if(NOT CMAKE_BUILD_TYPE STREQUAL "Sanitize" AND NOT I2A_TSAN AND NOT I2A_FUZZ)
+if(NOT CMAKE_BUILD_TYPE STREQUAL "Sanitize" AND NOT I2A_TSAN AND NOT I2A_FUZZ AND TARGET i2a_control)
   add_executable(can_vcan_test can_vcan_test.cpp)
-  target_link_libraries(can_vcan_test PRIVATE i2a_target_can GTest::gtest GTest::gtest_main i2a_warnings)
+  target_link_libraries(can_vcan_test PRIVATE i2a_target_can i2a_control GTest::gtest GTest::gtest_main i2a_warnings)
   target_include_directories(can_vcan_test PRIVATE ${PROJECT_SOURCE_DIR})
   target_link_options(can_vcan_test PRIVATE -static)
   add_executable(i2a-can-sim-motors-static ${PROJECT_SOURCE_DIR}/targets/can/sim_motors_main.cpp)

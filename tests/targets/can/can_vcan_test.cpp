@@ -25,7 +25,14 @@
 #include <string>
 #include <vector>
 
+#include <thread>
+
+#include "control/chunk_planner.h"
+#include "control/control_loop.h"
+#include "control/monotonic_pacer.h"
 #include "targets/can/can_arm.h"
+#include "targets/can/can_robot_target.h"
+#include "targets/can/socketpair_transport.h"
 #include "targets/can/interface_state.h"
 #include "targets/can/simulated_motors.h"
 #include "targets/can/socketcan_transport.h"
@@ -276,8 +283,128 @@ TEST(CanVcan, ArmAtOneKilohertzAgainstSimulatedMotorProcess) {
   std::printf("I2A-VM-FIGURE tick_wakeup_late_us median=%.1f p99=%.1f max=%.1f missed_ticks=%d\n", late.median_us,
               late.p99_us, late.max_us, missed);
   EXPECT_EQ(arm.fault().kind, BusFaultKind::kNone);
-  // Every exchange finished within the reply deadline (else the arm would have stopped).
-  EXPECT_LE(cy.max_us, static_cast<double>(c.bus.reply_timeout_ns) / 1000.0);
+  // Baseline in the same VM run: the same exchanges over the socketpair bus
+  // with the simulated motors on a thread of this process.
+  {
+    auto pair = SocketpairTransport::create(c.bus.fd, ReceiveFilters::everything());
+    ASSERT_TRUE(pair.is_ok());
+    SimulatedMotors motors(c, pair->motors.get());
+    std::thread serving([&] {
+      while (motors.serve_until(monotonic_ns() + 5000000)) {
+      }
+    });
+    CanArm local(c, pair->host.get());
+    CanArmState ls;
+    ASSERT_TRUE(local.enable(&ls).is_ok()) << local.fault().message.data();
+    std::vector<int64_t> local_cycle;
+    for (int t = 0; t < 1000; ++t) {
+      ASSERT_TRUE(local.cycle(hold_command(c, centre, 0.0, 0.0), &ls)) << local.fault().message.data();
+      local_cycle.push_back(ls.cycle_ns);
+    }
+    local.disable();
+    pair->host->shut_down();
+    serving.join();
+    const Percentiles base = percentiles(local_cycle);
+    std::printf("I2A-VM-FIGURE socketpair_exchange_per_tick_us median=%.1f p99=%.1f max=%.1f; vcan/socketpair median ratio %.2f\n",
+                base.median_us, base.p99_us, base.max_us, cy.median_us / base.median_us);
+  }
+}
+
+// The project's loop, unchanged, on the real kernel stack: ControlLoop +
+// ChunkPlanner + MonotonicPacer (1 ms deadlines) driving CanRobotTarget on
+// vcan0 against the simulated motor process, one keypose and a gripper move.
+class KeyposeOnce final : public targets::TickHandler {
+ public:
+  KeyposeOnce(control::ControlLoop& loop, control::ChunkPlanner& planner, robot::JointVector goal, int64_t ticks)
+      : loop_(loop), planner_(planner), goal_(goal), ticks_(ticks) {}
+  targets::JointCommand on_tick(const targets::RobotState& state, int elapsed) noexcept override {
+    tick_ += elapsed;
+    loop_.heartbeat();
+    // Submit once; again if a stall jumped over the chunk's switch tick (the loop drops it as stale).
+    const int64_t stale = loop_.counters().chunks_stale.load();
+    if (tick_ >= 5 && (!submitted || (stale > stale_seen_ && loop_.counters().chunks_switched.load() == 0))) {
+      stale_seen_ = stale;
+      control::SubmitResult r;
+      submit_status = planner_.submit(std::span<const robot::JointVector>(&goal_, 1), tick_, state.q, &r);
+      submitted = true;
+      ++submissions;
+    }
+    last = state;
+    targets::JointCommand c = loop_.on_tick(state, elapsed);
+    if (tick_ >= ticks_) c.motion_finished = true;
+    return c;
+  }
+  bool submitted = false;
+  int submissions = 0;
+  Status submit_status;
+  targets::RobotState last;
+
+ private:
+  control::ControlLoop& loop_;
+  control::ChunkPlanner& planner_;
+  robot::JointVector goal_;
+  int64_t ticks_, tick_ = 0;
+  int64_t stale_seen_ = 0;
+};
+
+TEST(CanVcan, ControlLoopThroughTheRobotTarget) {
+  SKIP_WITHOUT_SIM();
+  ArmConfig c = vm_config();
+  SimMotorsProcess sim("");
+  ASSERT_TRUE(sim.ready());
+  auto bus = open_bus("vcan0", c.bus.fd, ReceiveFilters::everything());
+  ASSERT_TRUE(bus);
+  // One loop tick per pacer period. TCG emulation cannot finish an 8-motor
+  // exchange within 1 ms (see the figures of the test above), so the loop
+  // runs at I2A_VM_LOOP_PERIOD_US (default 4000) here; on hardware it is 1000.
+  const char* period_env = std::getenv("I2A_VM_LOOP_PERIOD_US");
+  const int64_t period_us = period_env != nullptr ? std::atoll(period_env) : 4000;
+  control::MonotonicPacer pacer(period_us * 1000);
+  CanTargetConfig tc;
+  tc.arm = c;
+  tc.transport = bus.get();
+  tc.pacer = &pacer;
+  // The emulated CPU cannot always finish an 8-motor exchange within 1 ms;
+  // late ticks are counted (and printed) instead of ending the motion.
+  tc.max_missed_ticks = 1000000;
+  auto target = CanRobotTarget::create(tc);
+  ASSERT_TRUE(target.is_ok()) << target.status().message();
+  targets::RobotState s;
+  ASSERT_EQ(target.value()->read_once(&s), targets::TargetError::kNone);
+  robot::JointVector goal = s.q;
+  goal[0] += 0.3;
+  goal[1] -= 0.2;
+  goal[3] += 0.25;
+  goal[5] += 0.1;
+  control::ControlLoop loop(control::LoopConfig{target.value()->model()});
+  // A switch tick far enough ahead that an emulator stall cannot make the chunk stale.
+  control::PlannerConfig planner_config{target.value()->model()};
+  planner_config.lead_ticks = 200;
+  control::ChunkPlanner planner(loop, planner_config);
+  // The keypose takes about a second of loop time at the Franka's limits.
+  const int64_t ticks = 2000;
+  KeyposeOnce driver(loop, planner, goal, ticks);
+  pacer.start();
+  const int64_t start = monotonic_ns();
+  ASSERT_EQ(target.value()->run(driver), targets::TargetError::kNone) << target.value()->last_fault().message.data();
+  const double wall_s = static_cast<double>(monotonic_ns() - start) * 1e-9;
+  ASSERT_TRUE(driver.submit_status.is_ok()) << driver.submit_status.message();
+  std::printf("I2A-VM-FIGURE control_loop period_us=%lld handler_calls=%lld wall=%.2fs periods=%lld missed_ticks=%lld "
+              "overruns=%lld wakeup_late_us p50=%.0f p99=%.0f max=%.0f submissions=%d\n",
+              static_cast<long long>(period_us), static_cast<long long>(pacer.ticks()), wall_s, static_cast<long long>(pacer.ticks() + pacer.missed_ticks()),
+              static_cast<long long>(pacer.missed_ticks()), static_cast<long long>(pacer.overruns()),
+              pacer.latency().percentile_us(0.5), pacer.latency().percentile_us(0.99),
+              static_cast<double>(pacer.latency().max_ns()) / 1000.0, driver.submissions);
+  // Late ticks make the loop's rate limiter step in (the trajectory advances by
+  // the elapsed periods); counted, not failed, under emulation.
+  std::printf("I2A-VM-FIGURE control_loop limit_interventions=%lld\n",
+              static_cast<long long>(loop.counters().limit_interventions.load()));
+  EXPECT_EQ(loop.counters().chunks_switched.load(), 1);
+  for (int j = 0; j < robot::kArmDof; ++j) EXPECT_NEAR(driver.last.q[j], goal[j], 0.02) << "joint " << j;
+  targets::GripperCommand close{targets::GripperCommand::Kind::kMove, 0.03, 0.2};
+  EXPECT_EQ(target.value()->gripper(close), targets::TargetError::kNone);
+  EXPECT_NEAR(target.value()->gripper_width(), 0.03, 0.003);
+  target.value()->shut_down();
 }
 
 struct VmFault {
