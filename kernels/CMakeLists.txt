@@ -10,6 +10,7 @@ add_library(i2a_kernels STATIC
   gemm/packed_gemm_scalar.cpp
   peak/fma_peak_scalar.cpp
   conv2d/conv2d_scalar.cpp
+  conv2d/conv_pack.cpp
   norm/layernorm_scalar.cpp
   attention/softmax_scalar.cpp
   attention/rotary_scalar.cpp

@@ -39,6 +39,7 @@ void fill_scalar(KernelTable* t) {
   t->bilinear_resize = bilinear_resize_scalar;
   t->gemm_packed = {gemm_f32_fma_k256_packed_4x16_scalar, 16};
   t->gemm_packed_narrow = {gemm_f32_fma_k256_packed_4x8_scalar, 8};
+  t->conv_implicit = {conv2d_f32_fma_k256_implicit_4x16_scalar, 16};
 }
 
 #if defined(I2A_HAVE_X86_KERNELS)
@@ -49,6 +50,7 @@ void fill_avx2(KernelTable* t) {
   t->gemm_packed = {gemm_f32_fma_k256_packed_6x16_avx2, 16};
   t->gemm_packed_narrow = {gemm_f32_fma_k256_packed_12x8_avx2, 8};
   t->softmax_rows = softmax_rows_avx2;
+  t->conv_implicit = {conv2d_f32_fma_k256_implicit_6x16_avx2, 16};
 }
 
 void fill_avx512(KernelTable* t) {
@@ -57,6 +59,7 @@ void fill_avx512(KernelTable* t) {
   t->gemm_packed = {gemm_f32_fma_k256_packed_12x32_avx512, 32};
   t->gemm_packed_narrow = {gemm_f32_fma_k256_packed_16x16_avx512, 16};
   t->softmax_rows = softmax_rows_avx512;
+  t->conv_implicit = {conv2d_f32_fma_k256_implicit_12x32_avx512, 32};
 }
 #endif
 
@@ -67,6 +70,7 @@ void fill_neon(KernelTable* t) {
   t->gemm_packed = {gemm_f32_fma_k256_packed_6x16_neon, 16};
   t->gemm_packed_narrow = {gemm_f32_fma_k256_packed_12x8_neon, 8};
   t->softmax_rows = softmax_rows_neon;
+  t->conv_implicit = {conv2d_f32_fma_k256_implicit_6x16_neon, 16};
 }
 #endif
 

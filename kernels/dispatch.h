@@ -21,6 +21,7 @@
 #include "kernels/attention/softmax.h"
 #include "kernels/attention/rotary.h"
 #include "kernels/conv2d/conv2d.h"
+#include "kernels/conv2d/conv_gemm.h"
 #include "kernels/gemm/gemm.h"
 #include "kernels/gemm/packed_gemm.h"
 #include "kernels/norm/layernorm.h"
@@ -41,6 +42,8 @@ struct KernelTable {
   // outputs of at most its NR columns per panel (attention values, head dim 15).
   PackedGemm gemm_packed;
   PackedGemm gemm_packed_narrow;
+  // Backbone / FPN convolutions by implicit GEMM (float32 path, conv_gemm.h).
+  ConvGemm conv_implicit;
   Im2colFn im2col = nullptr;
   AvgPoolFn avgpool = nullptr;
   LayerNormFn layernorm = nullptr;

@@ -51,3 +51,19 @@
 #define I2A_PACKED_GEMM_ISA_KERNELS(X)
 #endif
 #define I2A_PACKED_GEMM_KERNELS(X) I2A_PACKED_GEMM_PORTABLE_KERNELS(X) I2A_PACKED_GEMM_ISA_KERNELS(X)
+
+// Implicit-GEMM convolutions (kernels/conv2d/conv_gemm.h, fma_k256 contract
+// with a per-row bias): X(family, function, isa, MR, NR).
+#define I2A_CONV_GEMM_PORTABLE_KERNELS(X) \
+  X(conv_implicit, conv2d_f32_fma_k256_implicit_4x16_scalar, ::i2a::kernels::Isa::kScalar, 4, 16)
+#if defined(__x86_64__)
+#define I2A_CONV_GEMM_ISA_KERNELS(X)                                                                     \
+  X(conv_implicit, conv2d_f32_fma_k256_implicit_6x16_avx2, ::i2a::kernels::Isa::kAvx2, 6, 16)           \
+  X(conv_implicit, conv2d_f32_fma_k256_implicit_12x32_avx512, ::i2a::kernels::Isa::kAvx512, 12, 32)
+#elif defined(__aarch64__)
+#define I2A_CONV_GEMM_ISA_KERNELS(X) \
+  X(conv_implicit, conv2d_f32_fma_k256_implicit_6x16_neon, ::i2a::kernels::Isa::kNeon, 6, 16)
+#else
+#define I2A_CONV_GEMM_ISA_KERNELS(X)
+#endif
+#define I2A_CONV_GEMM_KERNELS(X) I2A_CONV_GEMM_PORTABLE_KERNELS(X) I2A_CONV_GEMM_ISA_KERNELS(X)

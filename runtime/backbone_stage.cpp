@@ -1,8 +1,9 @@
 // Per-image visual encoder (policy doc §3.1 and §4): CLIP normalisation,
 // ModifiedResNet (BN folded), FPN level res3, workspace normalisation and
 // bilinear resizing of the point image. Writes the image's rows of
-// ctx_feats (B x N x F) and context (B x N x 3). Double-accumulating GEMMs:
-// these features decide farthest point sampling.
+// ctx_feats (B x N x F) and context (B x N x 3). Convolutions: float32
+// implicit GEMM, or with EngineOptions::exact_backbone double-accumulating
+// GEMMs (these features decide farthest point sampling).
 #include <algorithm>
 #include <cstring>
 
@@ -89,7 +90,7 @@ void run_image(EngineCore& core, const float* rgb, const float* pcd, int64_t b, 
   const Dims& d = core.d;
   Buffers& buf = core.buf;
   const model_format::PolicyConfig& cfg = core.policy->config();
-  const OpContext ctx = core.ctx(Precision::kAcc64);
+  const OpContext ctx = core.ctx(core.options.exact_backbone ? Precision::kAcc64 : Precision::kFmaK256);
   const int64_t hw = d.H * d.W;
   const int64_t image = b * d.ncam + cam;
 

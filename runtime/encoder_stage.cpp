@@ -43,7 +43,8 @@ void emit_i64(TensorObserver* obs, const char* name, std::initializer_list<int64
   obs->on_tensor(e);
 }
 
-void run_encoder(EngineCore& core, const PolicyInputs& in, int64_t B, TensorObserver* obs) {
+void run_encoder(EngineCore& core, const PolicyInputs& in, const InjectedDecisions* decisions, int64_t B,
+                 TensorObserver* obs) {
   const Dims& d = core.d;
   Buffers& buf = core.buf;
   const ModelWeights& w = core.w;
@@ -96,7 +97,11 @@ void run_encoder(EngineCore& core, const PolicyInputs& in, int64_t B, TensorObse
   for (int64_t b = 0; b < B; ++b) {
     int64_t* idx = buf.fps_idx + b * d.nfps;
     const float* feats = buf.ctx_feats + b * d.N * F;
-    farthest_point_sample(feats, d.N, F, d.nfps, buf.fps_dist, idx);
+    if (decisions != nullptr) {  // validated: (B, nfps), each in [0, N)
+      std::memcpy(idx, decisions->fps_indices.data() + b * d.nfps, static_cast<size_t>(d.nfps) * sizeof(int64_t));
+    } else {
+      farthest_point_sample(feats, d.N, F, d.nfps, buf.fps_dist, idx);
+    }
     for (int64_t i = 0; i < d.nfps; ++i)
       std::memcpy(buf.fps_feats + (b * d.nfps + i) * F, feats + idx[i] * F, static_cast<size_t>(F) * sizeof(float));
     emit_i64(obs, "fps_indices", {B, d.nfps}, b * d.nfps, idx, d.nfps);

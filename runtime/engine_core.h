@@ -161,7 +161,9 @@ void run_image(EngineCore& core, const float* rgb, const float* pcd, int64_t b, 
 // previous call (inputs bit-identical); otherwise false (run_image stores them).
 bool use_camera_cache(EngineCore& core, const float* rgb, const float* pcd, int64_t b, int64_t cam,
                       TensorObserver* obs);
-void run_encoder(EngineCore& core, const PolicyInputs& in, int64_t B, TensorObserver* obs);
+// decisions: replayed FPS picks (validated) or nullptr for the engine's own.
+void run_encoder(EngineCore& core, const PolicyInputs& in, const InjectedDecisions* decisions, int64_t B,
+                 TensorObserver* obs);
 void prepare_head_inputs(EngineCore& core, int64_t B, int64_t L);
 void build_time_table(EngineCore& core);
 // One head call for item b at timestep t: reads pos/rot, writes eps (B x L x 10).

@@ -16,4 +16,11 @@ namespace i2a::runtime {
 void farthest_point_sample(const float* features, int64_t n, int64_t dim, int64_t count,
                            double* dist_scratch, int64_t* indices);
 
+// The same picks, and for each pick i >= 1 its relative margin
+// (best - runner_up) / best over the distances it was chosen from (0 for a
+// tie, 1 when no other candidate is positive): how close the decision was.
+// A pick whose margin is below the features' relative error can go either way.
+void farthest_point_sample_margins(const float* features, int64_t n, int64_t dim, int64_t count,
+                                   double* dist_scratch, int64_t* indices, double* margins);
+
 }  // namespace i2a::runtime

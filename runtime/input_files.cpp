@@ -99,4 +99,25 @@ Result<std::unique_ptr<LoadedNoise>> load_noise_dir(const std::string& dir) {
   return out;
 }
 
+Result<std::unique_ptr<LoadedDecisions>> load_decisions_dir(const std::string& dir) {
+  auto out = std::make_unique<LoadedDecisions>();
+  bool present = false;
+  auto a = load(dir, "fps_indices", true, &present);
+  if (!a.is_ok()) return a.status();
+  out->fps_indices = std::move(a.value());
+  const NpyArray& f = out->fps_indices;
+  if (f.dtype != NpyDtype::kI64) {
+    return Status::error("decisions file '" + dir + "/fps_indices.npy': expected dtype int64 (<i8), got " +
+                         npy_dtype_descr(f.dtype));
+  }
+  if (f.shape.size() != 2) {
+    return Status::error("decisions file '" + dir + "/fps_indices.npy': expected shape (B, nfps), got " +
+                         f.shape_string());
+  }
+  out->decisions.batch = f.shape[0];
+  out->decisions.count = f.shape[1];
+  out->decisions.fps_indices = std::span<const int64_t>(f.i64(), static_cast<size_t>(f.shape[0] * f.shape[1]));
+  return out;
+}
+
 }  // namespace i2a::runtime

@@ -4,6 +4,7 @@
 //           policy uses instructions), gt_matrix (Imagine2Act), and
 //           trajectory_mask (bool (B, L); absent -> L = 1)
 //   noise:  noise_init, noise_pos_steps, noise_rot_steps
+//   decisions: fps_indices (int64 (B, nfps), the reference's sampling picks)
 // Float inputs must be float32; errors name the file and the problem
 // (missing, unreadable, wrong dtype or rank). Shapes against the policy are
 // checked by validate_inputs(). Allocates: I/O side, never the hot path.
@@ -31,5 +32,11 @@ struct LoadedNoise {
 
 Result<std::unique_ptr<LoadedInputs>> load_input_dir(const std::string& dir, const model_format::PolicyConfig& config);
 Result<std::unique_ptr<LoadedNoise>> load_noise_dir(const std::string& dir);
+
+struct LoadedDecisions {
+  NpyArray fps_indices;
+  InjectedDecisions decisions;
+};
+Result<std::unique_ptr<LoadedDecisions>> load_decisions_dir(const std::string& dir);
 
 }  // namespace i2a::runtime

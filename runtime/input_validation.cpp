@@ -1,5 +1,6 @@
 // Up-front checks of an inference's inputs (policy_engine.h): every failure
 // names the input and the problem, before anything is computed.
+#include <algorithm>
 #include <cmath>
 #include <string>
 
@@ -118,6 +119,23 @@ Status validate_inputs(const model_format::PolicyConfig& c, const EngineOptions&
     I2A_RETURN_IF_ERROR(check_finite("noise_init", noise.injected->init));
     I2A_RETURN_IF_ERROR(check_finite("noise_pos_steps", noise.injected->pos_steps));
     I2A_RETURN_IF_ERROR(check_finite("noise_rot_steps", noise.injected->rot_steps));
+  }
+  if (noise.decisions != nullptr) {
+    const int64_t n = static_cast<int64_t>(c.num_cameras) * (c.image_height / 8) * (c.image_width / 8);
+    const int64_t count = std::max<int64_t>(n / c.fps_factor, 1);
+    const InjectedDecisions& dec = *noise.decisions;
+    if (dec.batch != B || dec.count != count || static_cast<int64_t>(dec.fps_indices.size()) != B * count) {
+      return Status::error("decisions 'fps_indices': expected shape (" + std::to_string(B) + ", " +
+                           std::to_string(count) + "), got (" + std::to_string(dec.batch) + ", " +
+                           std::to_string(dec.count) + ")");
+    }
+    for (size_t i = 0; i < dec.fps_indices.size(); ++i) {
+      const int64_t v = dec.fps_indices[i];
+      if (v < 0 || v >= n) {
+        return Status::error("decisions 'fps_indices': element " + std::to_string(i) + " = " + std::to_string(v) +
+                             " is not a token index in [0, " + std::to_string(n) + ")");
+      }
+    }
   }
   return Status::ok();
 }

@@ -106,9 +106,51 @@ void layernorm(const OpContext& ctx, const NormW& w, const float* x, int64_t row
   });
 }
 
+int64_t conv_scratch_floats(const kernels::KernelTable& k) { return 2 * kernels::conv_panel_floats(k.conv_implicit.nr); }
+
+namespace {
+
+void conv2d_implicit(const OpContext& ctx, const ConvW& w, const kernels::ConvGeometry& geo, const float* x,
+                     float* scratch, float* y, bool relu) {
+  const kernels::ConvGemm& kernel = ctx.k->conv_implicit;
+  kernels::ConvGemmArgs g;
+  g.w = w.w;
+  g.bias = w.bias;
+  g.cout = w.cout;
+  g.geo = geo;
+  g.x = x;
+  g.y = y;
+  g.relu = relu;
+  const int64_t P = geo.out_height() * geo.out_width();
+  const int64_t macs = w.cout * P * w.cin * w.k * w.k;
+  if (ctx.pool == nullptr || ctx.pool->threads() == 1 || macs < kParallelMacs) {
+    kernel.fn(g, {0, w.cout, 0, P}, scratch);
+    return;
+  }
+  // Split pixels at a panel boundary (each part packs its own panels), or
+  // the output channels when there is one panel.
+  const int64_t panels = (P + kernel.nr - 1) / kernel.nr;
+  auto task = [&](int part, int parts) {
+    float* panel = scratch + part * kernels::conv_panel_floats(kernel.nr);
+    if (panels >= parts) {
+      const int64_t p0 = panels * part / parts, p1 = panels * (part + 1) / parts;
+      kernel.fn(g, {0, w.cout, p0 * kernel.nr, std::min(p1 * kernel.nr, P)}, panel);
+    } else {
+      kernel.fn(g, {w.cout * part / parts, w.cout * (part + 1) / parts, 0, P}, panel);
+    }
+  };
+  ctx.pool->run(task);
+}
+
+}  // namespace
+
 void conv2d(const OpContext& ctx, const ConvW& w, const float* x, int64_t height, int64_t width,
             int64_t stride, int64_t pad, float* cols, float* y, bool relu) {
   kernels::ConvGeometry geo{w.cin, height, width, w.k, stride, pad};
+  if (ctx.precision != Precision::kAcc64) {
+    conv2d_implicit(ctx, w, geo, x, cols, y, relu);
+    return;
+  }
   const int64_t ho = geo.out_height(), wo = geo.out_width();
   const float* b = x;
   if (!(w.k == 1 && stride == 1 && pad == 0)) {

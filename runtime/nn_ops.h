@@ -52,10 +52,14 @@ inline void linear(const OpContext& ctx, const LinearW& w, const float* x, int64
 
 void layernorm(const OpContext& ctx, const NormW& w, const float* x, int64_t rows, int64_t f, float* y);
 
-// y = conv(x) + bias (+ ReLU); 1x1 stride-1 convs read x directly, others go
-// through `cols` (cin*k*k x Ho*Wo floats).
+// y = conv(x) + bias (+ ReLU). Precision kAcc64 (the exact path): im2col
+// into `cols` (cin*k*k x Ho*Wo floats; 1x1 stride-1 convs read x directly)
+// and the double-accumulating GEMM. Otherwise the implicit-GEMM kernel
+// (fma_k256 contract, no column matrix): `cols` is then the per-thread panel
+// scratch, conv_scratch_floats() floats.
 void conv2d(const OpContext& ctx, const ConvW& w, const float* x, int64_t height, int64_t width,
             int64_t stride, int64_t pad, float* cols, float* y, bool relu);
+int64_t conv_scratch_floats(const kernels::KernelTable& k);
 void avgpool(const OpContext& ctx, const float* x, int64_t channels, int64_t height, int64_t width,
              int64_t s, float* y);
 

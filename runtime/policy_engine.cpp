@@ -125,7 +125,8 @@ Status Engine::prepare(const EngineOptions& options) {
   req(&b.time_table, "time_table", d.T * F, 0, 2);
   req(&b.img, "image", 3 * d.H * d.W, 0, 0);
   for (int i = 0; i < 5; ++i) req(&b.act[i], "backbone_act", d.max_act, 0, 0);
-  req(&b.cols, "im2col", d.max_cols, 0, 0);
+  req(&b.cols, options.exact_backbone ? "im2col" : "conv_panels",
+      options.exact_backbone ? d.max_cols : conv_scratch_floats(*core.kernels), 0, 0);
   req(&b.res3, "res3", 8 * d.width * d.P, 0, 0);
   req(&b.res4, "res4", 16 * d.width * d.P / 4, 0, 0);
   req(&b.res5, "res5", 32 * d.width * d.P / 16, 0, 0);
@@ -271,7 +272,7 @@ Status Engine::infer(const PolicyInputs& in, const NoiseSource& noise, std::span
         run_image(core, in.rgb.data.data() + off, in.pcd.data.data() + off, b, cam, B, obs);
       }
     }
-  run_encoder(core, in, B, obs);
+  run_encoder(core, in, noise.decisions, B, obs);
   prepare_head_inputs(core, B, L);
 
   // Initial sample x_T (B, L, 9), split into the sampler's pos / rot state.

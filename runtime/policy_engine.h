@@ -35,6 +35,11 @@ struct EngineOptions {
   // changes no result. Bypassed while an observer is attached (dumps stay
   // complete).
   bool cache_static_cameras = true;
+  // Backbone and FPN convolutions: false = float32 implicit GEMM (the
+  // fma_k256 order, vector kernels); true = the exact path (double
+  // accumulation, rounded once; scalar). docs/runtime.md §4 gives the
+  // measured deviations of both on the official golden data.
+  bool exact_backbone = false;
 };
 
 struct ArenaReport {

@@ -49,10 +49,22 @@ struct InjectedNoise {
   TensorSpan init, pos_steps, rot_steps;
 };
 
-// Either a seed (Philox stream, docs/runtime.md) or injected draws.
+// Replayed farthest-point-sampling decisions (the reference's fps_indices,
+// (B, nfps) int64, each in [0, N)): used instead of the engine's own picks,
+// as injected noise replaces its draws. FPS is a chain of argmax decisions;
+// where the reference's margin between two candidates is ~1e-6 relative,
+// float32 differences of that size decide it either way (docs/runtime.md).
+struct InjectedDecisions {
+  std::span<const int64_t> fps_indices;
+  int64_t batch = 0, count = 0;
+};
+
+// Either a seed (Philox stream, docs/runtime.md) or injected draws, and
+// optionally replayed sampling decisions.
 struct NoiseSource {
   uint64_t seed = 0;
   const InjectedNoise* injected = nullptr;
+  const InjectedDecisions* decisions = nullptr;
 };
 
 }  // namespace i2a::runtime

@@ -5,6 +5,7 @@
 // Same per-lane operations as the portable kernel, hence the same bits.
 #include <immintrin.h>
 
+#include "kernels/conv2d/conv_gemm.h"
 #include "kernels/gemm/packed_gemm.h"
 #include "kernels/gemm/packed_gemm_driver.inc"
 
@@ -17,7 +18,7 @@ struct Avx2Micro {
   static constexpr int kNR = 8 * NV;
   template <int R>
   static void tile(int64_t kc, const float* a, int64_t lda, const float* bp, float* c, int64_t ldc,
-                   const float* start, bool first, bool relu) {
+                   const float* start, const float* start_m, bool first, bool relu) {
     __m256 acc[R][NV];
     for (int i = 0; i < R; ++i)
       for (int j = 0; j < NV; ++j) acc[i][j] = _mm256_setzero_ps();
@@ -35,7 +36,7 @@ struct Avx2Micro {
     for (int i = 0; i < R; ++i) {
       float* out = c + i * ldc;
       for (int j = 0; j < NV; ++j) {
-        const __m256 base = first ? s[j] : _mm256_loadu_ps(out + 8 * j);
+        const __m256 base = first ? (start_m != nullptr ? _mm256_set1_ps(start_m[i]) : s[j]) : _mm256_loadu_ps(out + 8 * j);
         __m256 v = _mm256_add_ps(base, acc[i][j]);
         if (relu) v = _mm256_blendv_ps(v, zero, _mm256_cmp_ps(v, zero, _CMP_LT_OQ));
         _mm256_storeu_ps(out + 8 * j, v);
@@ -52,6 +53,10 @@ void gemm_f32_fma_k256_packed_6x16_avx2(const PackedGemmArgs& args, const GemmRa
 
 void gemm_f32_fma_k256_packed_12x8_avx2(const PackedGemmArgs& args, const GemmRange& range) {
   packed_gemm_driver<Avx2Micro<12, 1>>(args, range);
+}
+
+void conv2d_f32_fma_k256_implicit_6x16_avx2(const ConvGemmArgs& args, const ConvRange& range, float* panel) {
+  conv_gemm_driver<Avx2Micro<6, 2>>(args, range, panel);
 }
 
 }  // namespace i2a::kernels

@@ -9,6 +9,7 @@
 // so the bits are identical.
 #include <immintrin.h>
 
+#include "kernels/conv2d/conv_gemm.h"
 #include "kernels/gemm/packed_gemm.h"
 #include "kernels/gemm/packed_gemm_driver.inc"
 
@@ -21,7 +22,7 @@ struct Avx512Micro {
   static constexpr int kNR = 16 * NV;
   template <int R>
   static void tile(int64_t kc, const float* a, int64_t lda, const float* bp, float* c, int64_t ldc,
-                   const float* start, bool first, bool relu) {
+                   const float* start, const float* start_m, bool first, bool relu) {
     __m512 acc[R][NV];
     for (int i = 0; i < R; ++i)
       for (int j = 0; j < NV; ++j) acc[i][j] = _mm512_setzero_ps();
@@ -39,7 +40,7 @@ struct Avx512Micro {
     for (int i = 0; i < R; ++i) {
       float* out = c + i * ldc;
       for (int j = 0; j < NV; ++j) {
-        const __m512 base = first ? s[j] : _mm512_loadu_ps(out + 16 * j);
+        const __m512 base = first ? (start_m != nullptr ? _mm512_set1_ps(start_m[i]) : s[j]) : _mm512_loadu_ps(out + 16 * j);
         __m512 v = _mm512_add_ps(base, acc[i][j]);
         if (relu) v = _mm512_mask_blend_ps(_mm512_cmp_ps_mask(v, zero, _CMP_LT_OQ), v, zero);
         _mm512_storeu_ps(out + 16 * j, v);
@@ -56,6 +57,10 @@ void gemm_f32_fma_k256_packed_12x32_avx512(const PackedGemmArgs& args, const Gem
 
 void gemm_f32_fma_k256_packed_16x16_avx512(const PackedGemmArgs& args, const GemmRange& range) {
   packed_gemm_driver<Avx512Micro<16, 1>>(args, range);
+}
+
+void conv2d_f32_fma_k256_implicit_12x32_avx512(const ConvGemmArgs& args, const ConvRange& range, float* panel) {
+  conv_gemm_driver<Avx512Micro<12, 2>>(args, range, panel);
 }
 
 }  // namespace i2a::kernels

@@ -11,9 +11,13 @@
 // A micro-kernel class provides kMR, kNR and
 //   template <int R> static void tile(int64_t kc, const float* a, int64_t lda,
 //       const float* bp, float* c, int64_t ldc, const float* start,
-//       bool first, bool relu);
+//       const float* start_m, bool first, bool relu);
 // computing R rows x kNR columns over kc k steps (bp: kc x kNR, row stride
-// kNR); start (kNR floats) or nullptr for 0; relu only on the last block.
+// kNR); the first block starts from start_m[i] (per row) if given, else
+// start[j] (per column) if given, else 0; relu only on the last block.
+//
+// conv_gemm_driver runs the same loop nest for the implicit-GEMM
+// convolution (conv_gemm.h), packing each column panel from the image.
 #include <algorithm>
 #include <cstring>
 #include <utility>
@@ -24,9 +28,32 @@ constexpr int64_t kKBlock = 256;
 
 template <class Micro, int... I>
 inline void tile_rows(int rows, std::integer_sequence<int, I...>, int64_t kc, const float* a, int64_t lda,
-                      const float* bp, float* c, int64_t ldc, const float* start, bool first, bool relu) {
-  (void)((rows == I + 1 ? (Micro::template tile<I + 1>(kc, a, lda, bp, c, ldc, start, first, relu), true) : false) ||
+                      const float* bp, float* c, int64_t ldc, const float* start, const float* start_m, bool first,
+                      bool relu) {
+  (void)((rows == I + 1 ? (Micro::template tile<I + 1>(kc, a, lda, bp, c, ldc, start, start_m, first, relu), true)
+                        : false) ||
          ...);
+}
+
+// One row tile over a packed kc x NR panel; nv < NR columns go through a
+// local tile so that nothing outside C's range is read or written.
+template <class Micro>
+inline void run_tile(int rows, int64_t nv, int64_t kc, const float* a, int64_t lda, const float* bp, float* c,
+                     int64_t ldc, const float* start, const float* start_m, bool first, bool relu) {
+  constexpr int MR = Micro::kMR;
+  constexpr int NR = Micro::kNR;
+  if (nv == NR) {
+    tile_rows<Micro>(rows, std::make_integer_sequence<int, MR>{}, kc, a, lda, bp, c, ldc, start, start_m, first,
+                     relu);
+    return;
+  }
+  alignas(64) float c_tmp[MR * NR];
+  const size_t bytes = static_cast<size_t>(nv) * sizeof(float);
+  if (!first)
+    for (int i = 0; i < rows; ++i) std::memcpy(c_tmp + i * NR, c + i * ldc, bytes);
+  tile_rows<Micro>(rows, std::make_integer_sequence<int, MR>{}, kc, a, lda, bp, c_tmp, NR, start, start_m, first,
+                   relu);
+  for (int i = 0; i < rows; ++i) std::memcpy(c + i * ldc, c_tmp + i * NR, bytes);
 }
 
 template <class Micro>
@@ -44,7 +71,6 @@ void packed_gemm_driver(const i2a::kernels::PackedGemmArgs& g, const i2a::kernel
     return;
   }
   alignas(64) float start_tmp[NR];
-  alignas(64) float c_tmp[MR * NR];
   for (int64_t n0 = r.n_begin; n0 < n_end; n0 += NR) {
     const int64_t nv = std::min<int64_t>(NR, n_end - n0);
     const float* panel = g.bp + n0 * g.K;
@@ -64,19 +90,34 @@ void packed_gemm_driver(const i2a::kernels::PackedGemmArgs& g, const i2a::kernel
       const float* bp = panel + k0 * NR;
       for (int64_t m0 = r.m_begin; m0 < m_end; m0 += MR) {
         const int rows = static_cast<int>(std::min<int64_t>(MR, m_end - m0));
-        const float* a = g.a + m0 * g.lda + k0;
-        float* c = g.c + m0 * g.ldc + n0;
-        if (nv == NR) {
-          tile_rows<Micro>(rows, std::make_integer_sequence<int, MR>{}, kc, a, g.lda, bp, c, g.ldc, start, first,
-                           relu);
-          continue;
-        }
-        const size_t bytes = static_cast<size_t>(nv) * sizeof(float);
-        if (!first)
-          for (int i = 0; i < rows; ++i) std::memcpy(c_tmp + i * NR, c + i * g.ldc, bytes);
-        tile_rows<Micro>(rows, std::make_integer_sequence<int, MR>{}, kc, a, g.lda, bp, c_tmp, NR, start, first,
-                         relu);
-        for (int i = 0; i < rows; ++i) std::memcpy(c + i * g.ldc, c_tmp + i * NR, bytes);
+        run_tile<Micro>(rows, nv, kc, g.a + m0 * g.lda + k0, g.lda, bp, g.c + m0 * g.ldc + n0, g.ldc, start, nullptr,
+                        first, relu);
+      }
+    }
+  }
+}
+
+template <class Micro>
+void conv_gemm_driver(const i2a::kernels::ConvGemmArgs& g, const i2a::kernels::ConvRange& r, float* panel) {
+  constexpr int MR = Micro::kMR;
+  constexpr int NR = Micro::kNR;
+  const int64_t K = g.geo.channels * g.geo.kernel * g.geo.kernel;
+  const int64_t P = g.geo.out_height() * g.geo.out_width();
+  const int64_t m_end = std::min(r.m_end, g.cout);
+  const int64_t p_end = std::min(r.p_end, P);
+  for (int64_t p0 = r.p_begin; p0 < p_end; p0 += NR) {
+    const int64_t nv = std::min<int64_t>(NR, p_end - p0);
+    for (int64_t k0 = 0; k0 < K; k0 += kKBlock) {
+      const int64_t kc = std::min(kKBlock, K - k0);
+      const bool first = k0 == 0;
+      const bool relu = g.relu && k0 + kc == K;
+      i2a::kernels::pack_conv_panel(g, k0, kc, p0, nv, NR, panel);
+      for (int64_t m0 = r.m_begin; m0 < m_end; m0 += MR) {
+        const int rows = static_cast<int>(std::min<int64_t>(MR, m_end - m0));
+        const float* start_m = g.bias != nullptr ? g.bias + m0 : nullptr;
+        // Without a bias the rows start from 0 (start = start_m = nullptr).
+        run_tile<Micro>(rows, nv, kc, g.w + m0 * K + k0, K, panel, g.y + m0 * P + p0, P, nullptr, start_m, first,
+                        relu);
       }
     }
   }

@@ -6,6 +6,7 @@
 // the same bits.
 #include <arm_neon.h>
 
+#include "kernels/conv2d/conv_gemm.h"
 #include "kernels/gemm/packed_gemm.h"
 #include "kernels/gemm/packed_gemm_driver.inc"
 
@@ -18,7 +19,7 @@ struct NeonMicro {
   static constexpr int kNR = 4 * NV;
   template <int R>
   static void tile(int64_t kc, const float* a, int64_t lda, const float* bp, float* c, int64_t ldc,
-                   const float* start, bool first, bool relu) {
+                   const float* start, const float* start_m, bool first, bool relu) {
     float32x4_t acc[R][NV];
     for (int i = 0; i < R; ++i)
       for (int j = 0; j < NV; ++j) acc[i][j] = vdupq_n_f32(0.0f);
@@ -34,7 +35,10 @@ struct NeonMicro {
     for (int i = 0; i < R; ++i) {
       float* out = c + i * ldc;
       for (int j = 0; j < NV; ++j) {
-        const float32x4_t base = first ? (start != nullptr ? vld1q_f32(start + 4 * j) : zero) : vld1q_f32(out + 4 * j);
+        const float32x4_t first_base = start_m != nullptr ? vdupq_n_f32(start_m[i])
+                                       : start != nullptr ? vld1q_f32(start + 4 * j)
+                                                          : zero;
+        const float32x4_t base = first ? first_base : vld1q_f32(out + 4 * j);
         float32x4_t v = vaddq_f32(base, acc[i][j]);
         if (relu) v = vbslq_f32(vcltq_f32(v, zero), zero, v);
         vst1q_f32(out + 4 * j, v);
@@ -51,6 +55,10 @@ void gemm_f32_fma_k256_packed_6x16_neon(const PackedGemmArgs& args, const GemmRa
 
 void gemm_f32_fma_k256_packed_12x8_neon(const PackedGemmArgs& args, const GemmRange& range) {
   packed_gemm_driver<NeonMicro<12, 2>>(args, range);
+}
+
+void conv2d_f32_fma_k256_implicit_6x16_neon(const ConvGemmArgs& args, const ConvRange& range, float* panel) {
+  conv_gemm_driver<NeonMicro<6, 4>>(args, range, panel);
 }
 
 }  // namespace i2a::kernels

@@ -3,6 +3,7 @@
 // std::fma is exactly rounded everywhere (a libm call without FMA hardware).
 #include <cmath>
 
+#include "kernels/conv2d/conv_gemm.h"
 #include "kernels/gemm/packed_gemm.h"
 #include "kernels/gemm/packed_gemm_driver.inc"
 
@@ -15,7 +16,7 @@ struct PortableMicro {
   static constexpr int kNR = NR;
   template <int R>
   static void tile(int64_t kc, const float* a, int64_t lda, const float* bp, float* c, int64_t ldc,
-                   const float* start, bool first, bool relu) {
+                   const float* start, const float* start_m, bool first, bool relu) {
     float acc[R][NR] = {};
     for (int64_t k = 0; k < kc; ++k) {
       const float* b = bp + k * NR;
@@ -27,7 +28,8 @@ struct PortableMicro {
     for (int i = 0; i < R; ++i) {
       float* out = c + i * ldc;
       for (int j = 0; j < NR; ++j) {
-        const float base = first ? (start != nullptr ? start[j] : 0.0f) : out[j];
+        const float first_base = start_m != nullptr ? start_m[i] : (start != nullptr ? start[j] : 0.0f);
+        const float base = first ? first_base : out[j];
         const float v = base + acc[i][j];
         out[j] = (relu && v < 0.0f) ? 0.0f : v;
       }
@@ -43,6 +45,10 @@ void gemm_f32_fma_k256_packed_4x16_scalar(const PackedGemmArgs& args, const Gemm
 
 void gemm_f32_fma_k256_packed_4x8_scalar(const PackedGemmArgs& args, const GemmRange& range) {
   packed_gemm_driver<PortableMicro<4, 8>>(args, range);
+}
+
+void conv2d_f32_fma_k256_implicit_4x16_scalar(const ConvGemmArgs& args, const ConvRange& range, float* panel) {
+  conv_gemm_driver<PortableMicro<4, 16>>(args, range, panel);
 }
 
 }  // namespace i2a::kernels

@@ -4,6 +4,8 @@
 // a batch equals the same item run alone), seeded and injected noise agree.
 #include <gtest/gtest.h>
 
+#include "kernels/dispatch.h"
+
 #include <cmath>
 #include <cstring>
 
@@ -23,11 +25,13 @@ struct Variant {
   uint32_t cameras;
 };
 
-std::unique_ptr<Engine> prepared_engine(const std::string& path, int threads, int64_t B, int64_t L) {
+std::unique_ptr<Engine> prepared_engine(const std::string& path, int threads, int64_t B, int64_t L,
+                                        bool exact_backbone = false) {
   auto e = Engine::load(path);
   EXPECT_TRUE(e.is_ok()) << e.status().message();
   EngineOptions o;
   o.threads = threads;
+  o.exact_backbone = exact_backbone;
   o.max_batch = B;
   o.max_traj_len = L;
   const Status st = e.value()->prepare(o);
@@ -75,6 +79,91 @@ INSTANTIATE_TEST_SUITE_P(Variants, Determinism,
                          ::testing::Values(Variant{"imagine2act", true, true, 2}, Variant{"diffuser_actor", false, true, 2},
                                            Variant{"no_instruction", true, false, 2}, Variant{"one_camera", true, true, 1}),
                          [](const auto& param_info) { return std::string(param_info.param.name); });
+
+TEST(Determinism, ExactBackboneIsThreadIndependentAndCloseToTheFloatPath) {
+  const auto config = tiny_config(true, true, 2, 20);
+  const std::string path = write_tiny_policy(config, 11, "det_exact");
+  const int64_t B = 1, L = 2;
+  auto inputs = make_inputs(config, B, L, 5);
+  auto e1 = prepared_engine(path, 1, B, L, true);
+  auto e2 = prepared_engine(path, 2, B, L, true);
+  auto f1 = prepared_engine(path, 1, B, L, false);
+  const auto a = run(*e1, inputs->inputs, 9, B, L);
+  const auto b = run(*e2, inputs->inputs, 9, B, L);
+  const auto c = run(*f1, inputs->inputs, 9, B, L);
+  EXPECT_EQ(std::memcmp(a.data(), b.data(), a.size() * 4), 0) << "exact backbone: 2 threads differ from 1";
+  for (size_t i = 0; i < a.size(); ++i) EXPECT_NEAR(a[i], c[i], 1e-3f) << "exact vs float32 backbone, element " << i;
+}
+
+// Every ISA's kernels follow the same per-element contracts, so the whole
+// engine gives the same bits on each (the bound between two ISAs is 0).
+TEST(Determinism, EveryIsaGivesTheSameBits) {
+  const auto config = tiny_config(true, true, 2, 20);
+  const std::string path = write_tiny_policy(config, 11, "det_isa");
+  const int64_t B = 1, L = 1;
+  auto inputs = make_inputs(config, B, L, 5);
+  ASSERT_TRUE(kernels::init_kernels_for(kernels::best_isa()).is_ok());
+  auto ref_engine = prepared_engine(path, 2, B, L);
+  const auto want = run(*ref_engine, inputs->inputs, 3, B, L);
+  for (kernels::Isa isa : {kernels::Isa::kAvx2, kernels::Isa::kAvx512, kernels::Isa::kNeon, kernels::Isa::kScalar}) {
+    if (!kernels::isa_supported(isa) || isa == kernels::best_isa()) continue;
+    ASSERT_TRUE(kernels::init_kernels_for(isa).is_ok());
+    auto e = prepared_engine(path, 2, B, L);
+    const auto got = run(*e, inputs->inputs, 3, B, L);
+    EXPECT_EQ(std::memcmp(want.data(), got.data(), want.size() * 4), 0)
+        << kernels::isa_name(isa) << " differs from " << kernels::isa_name(kernels::best_isa());
+    // The engine keeps the table it was prepared with.
+    ASSERT_TRUE(kernels::init_kernels_for(kernels::best_isa()).is_ok());
+    const auto again = run(*e, inputs->inputs, 3, B, L);
+    EXPECT_EQ(std::memcmp(want.data(), again.data(), want.size() * 4), 0) << kernels::isa_name(isa);
+  }
+  ASSERT_TRUE(kernels::init_kernels_for(kernels::best_isa()).is_ok());
+}
+
+// --decisions: replaying the engine's own FPS picks changes no bit, other
+// picks change the result, and bad decisions are refused by name.
+TEST(Determinism, ReplayedFpsDecisions) {
+  const auto config = tiny_config(true, true, 2, 20);
+  const std::string path = write_tiny_policy(config, 11, "det_decisions");
+  const int64_t B = 2, L = 1;
+  auto inputs = make_inputs(config, B, L, 5);
+  auto e = prepared_engine(path, 2, B, L);
+  std::vector<float> own(static_cast<size_t>(B * L * 8));
+  testing::CapturingObserver obs;
+  NoiseSource n;
+  n.seed = 4;
+  ASSERT_TRUE(e->infer(inputs->inputs, n, own, &obs).is_ok());
+  const std::vector<double>& picked = obs.values["fps_indices"];
+  ASSERT_EQ(obs.shapes["fps_indices"].size(), 2u);
+  const int64_t count = obs.shapes["fps_indices"][1];
+  std::vector<int64_t> idx(picked.begin(), picked.end());
+  InjectedDecisions dec{idx, B, count};
+  n.decisions = &dec;
+  std::vector<float> replayed(own.size()), other(own.size());
+  ASSERT_TRUE(e->infer(inputs->inputs, n, replayed).is_ok());
+  EXPECT_EQ(std::memcmp(own.data(), replayed.data(), own.size() * 4), 0) << "replaying the own picks changed bits";
+  std::vector<int64_t> shifted = idx;
+  for (int64_t& v : shifted) v = (v + 1) % (config.num_cameras * (config.image_height / 8) * (config.image_width / 8));
+  InjectedDecisions dec2{shifted, B, count};
+  n.decisions = &dec2;
+  ASSERT_TRUE(e->infer(inputs->inputs, n, other).is_ok());
+  EXPECT_NE(std::memcmp(own.data(), other.data(), own.size() * 4), 0) << "other picks gave the same result";
+  // Wrong shape, index out of range: refused, nothing written.
+  std::vector<float> untouched(own.size(), 123.0f);
+  InjectedDecisions short_dec{std::span<const int64_t>(idx.data(), idx.size() - 1), B, count - 1};
+  n.decisions = &short_dec;
+  Status st = e->infer(inputs->inputs, n, untouched);
+  EXPECT_FALSE(st.is_ok());
+  EXPECT_NE(st.message().find("fps_indices"), std::string::npos) << st.message();
+  std::vector<int64_t> bad = idx;
+  bad[3] = 1 << 20;
+  InjectedDecisions bad_dec{bad, B, count};
+  n.decisions = &bad_dec;
+  st = e->infer(inputs->inputs, n, untouched);
+  EXPECT_FALSE(st.is_ok());
+  EXPECT_NE(st.message().find("element 3"), std::string::npos) << st.message();
+  for (float v : untouched) ASSERT_EQ(v, 123.0f);
+}
 
 TEST(Determinism, ASeedNamesAResultPerBatchItem) {
   const auto config = tiny_config(true, true, 2, 10);

@@ -9,10 +9,12 @@
 // 1e-4 m, rotation within 1e-3 rad, openness within 1e-4. Prints the maxima.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
 
+#include "runtime/farthest_point_sampling.h"
 #include "runtime/input_files.h"
 #include "tests/runtime/runtime_test_support.h"
 
@@ -49,7 +51,40 @@ double geodesic_angle(const float* qa, const float* qb) {
   return 2.0 * std::atan2(s, c);
 }
 
-void check_golden(const std::string& fixture, const std::string& policy, int threads) {
+struct GoldenMode {
+  bool exact_backbone = false;
+  bool replay_decisions = false;  // --decisions: the reference's fps_indices
+};
+
+// Without replay: every FPS pick that differs from the reference follows a
+// first divergent pick whose margin in the reference (its own features,
+// context_feats.npy) is below 1e-5 relative. Prints the smallest margins.
+void check_fps_margins(const std::string& fixture, const std::vector<double>& got, int64_t B, int64_t count) {
+  auto feats = read_npy(fixture + "/context_feats.npy");
+  auto want = read_npy(fixture + "/fps_indices.npy");
+  ASSERT_TRUE(feats.is_ok() && want.is_ok());
+  const int64_t N = feats.value().shape[1], F = feats.value().shape[2];
+  std::vector<double> dist(static_cast<size_t>(N)), margins(static_cast<size_t>(count));
+  std::vector<int64_t> idx(static_cast<size_t>(count));
+  for (int64_t b = 0; b < B; ++b) {
+    farthest_point_sample_margins(feats.value().f32() + b * N * F, N, F, count, dist.data(), idx.data(),
+                                  margins.data());
+    std::vector<double> sorted(margins.begin() + 1, margins.end());
+    std::sort(sorted.begin(), sorted.end());
+    std::printf("  fps margins (reference, batch %lld): smallest %.3g, %.3g, %.3g\n", static_cast<long long>(b),
+                sorted.size() > 0 ? sorted[0] : 0.0, sorted.size() > 1 ? sorted[1] : 0.0,
+                sorted.size() > 2 ? sorted[2] : 0.0);
+    for (int64_t i = 0; i < count; ++i) {
+      if (got[static_cast<size_t>(b * count + i)] == static_cast<double>(want.value().i64()[b * count + i])) continue;
+      std::printf("  fps pick %lld differs; reference margin %.3g\n", static_cast<long long>(i),
+                  margins[static_cast<size_t>(i)]);
+      EXPECT_LT(margins[static_cast<size_t>(i)], 1e-5) << "pick " << i << " flipped with a clear reference margin";
+      break;  // later picks follow from this one
+    }
+  }
+}
+
+void check_golden(const std::string& fixture, const std::string& policy, int threads, GoldenMode mode = {}) {
   auto engine = Engine::load(policy);
   ASSERT_TRUE(engine.is_ok()) << engine.status().message();
   auto in = load_input_dir(fixture, engine.value()->config());
@@ -62,15 +97,25 @@ void check_golden(const std::string& fixture, const std::string& policy, int thr
   options.threads = threads;
   options.max_batch = B;
   options.max_traj_len = L;
+  options.exact_backbone = mode.exact_backbone;
   ASSERT_TRUE(engine.value()->prepare(options).is_ok());
   CapturingObserver obs;
   std::vector<float> out(static_cast<size_t>(B * L * 8));
   NoiseSource source;
   source.injected = &noise.value()->noise;
+  std::unique_ptr<LoadedDecisions> decisions;
+  if (mode.replay_decisions) {
+    auto dec = load_decisions_dir(fixture);
+    ASSERT_TRUE(dec.is_ok()) << dec.status().message();
+    decisions = std::move(dec.value());
+    source.decisions = &decisions->decisions;
+  }
   const Status st = engine.value()->infer(inputs, source, out, &obs);
   ASSERT_TRUE(st.is_ok()) << st.message();
 
-  std::printf("golden %s (threads %d):\n", fixture.c_str(), threads);
+  std::printf("golden %s (threads %d, %s backbone%s):\n", fixture.c_str(), threads,
+              mode.exact_backbone ? "exact double-accumulation" : "float32 implicit-GEMM",
+              mode.replay_decisions ? ", FPS decisions replayed" : "");
   const model_format::PolicyConfig& c = engine.value()->config();
   for (const char* name : kIntermediates) {
     if (!c.use_instruction && std::string(name) == "instr_feats") continue;
@@ -94,6 +139,7 @@ void check_golden(const std::string& fixture, const std::string& policy, int thr
     for (size_t i = 0; i < ref.size(); ++i) mismatches += obs.values["fps_indices"][i] != ref[i];
     std::printf("  %-26s %lld of %zu differ\n", "fps_indices", static_cast<long long>(mismatches), ref.size());
     EXPECT_EQ(mismatches, 0);
+    if (!mode.replay_decisions) check_fps_margins(fixture, obs.values["fps_indices"], B, static_cast<int64_t>(ref.size()) / B);
   }
   // steps_eps: within 1e-4 at every step.
   {
@@ -138,6 +184,10 @@ TEST(EngineGolden, OfficialSmallSet) {
                           "' --bounds '" + g + "/gripper_loc_bounds.npy' --bounds-buffer 0 -q"))
       << "exporter/i2a-export failed on the official checkpoint";
   check_golden(g, policy, 2);
+  // The exact (double-accumulating) backbone path stays selectable and tested.
+  check_golden(g, policy, 2, GoldenMode{.exact_backbone = true});
+  // The golden numerics with the reference's sampling decisions replayed.
+  check_golden(g, policy, 1, GoldenMode{.replay_decisions = true});
 }
 
 class TinyFixture : public ::testing::TestWithParam<const char*> {};
@@ -151,6 +201,8 @@ TEST_P(TinyFixture, MatchesTheReference) {
       << "exporting " << fixture << " failed";
   check_golden(fixture, policy, 1);
   check_golden(fixture, policy, 2);
+  check_golden(fixture, policy, 1, GoldenMode{.exact_backbone = true});
+  check_golden(fixture, policy, 2, GoldenMode{.replay_decisions = true});
 }
 
 INSTANTIATE_TEST_SUITE_P(Fixtures, TinyFixture, ::testing::Values("", "/ncam1", "/diffuser_actor"));

@@ -1,8 +1,11 @@
 // i2a infer --policy POLICY --inputs DIR --out DIR [--noise DIR] [--seed N]
-//           [--threads N] [--dump]
+//           [--decisions DIR] [--threads N] [--exact-backbone] [--dump]
 //
 // Runs one inference and writes DIR/output_trajectory.npy (B, L, 8); with
-// --dump also every intermediate under the official manifest's names. Exit
+// --dump also every intermediate under the official manifest's names.
+// --decisions DIR replays the reference's farthest point sampling picks
+// (DIR/fps_indices.npy, int64 (B, nfps)) as --noise replays its draws.
+// --exact-backbone selects the double-accumulating backbone convolutions. Exit
 // codes: 0 ok, 1 failure (one line naming the file and the problem), 2 usage.
 #include <chrono>
 #include <cstdio>
@@ -24,7 +27,7 @@ namespace {
 int usage() {
   std::fprintf(stderr,
                "usage: i2a infer --policy POLICY --inputs DIR --out DIR [--noise DIR] [--seed N] "
-               "[--threads 1|2] [--dump]\n");
+               "[--decisions DIR] [--threads 1|2] [--exact-backbone] [--dump]\n");
   return 2;
 }
 
@@ -76,10 +79,10 @@ int fail(const Status& st) {
 }  // namespace
 
 int infer_main(int argc, char** argv) {
-  std::string policy, inputs_dir, out_dir, noise_dir;
+  std::string policy, inputs_dir, out_dir, noise_dir, decisions_dir;
   uint64_t seed = 0;
   int threads = 1;
-  bool dump = false;
+  bool dump = false, exact_backbone = false;
   for (int i = 1; i < argc; ++i) {
     const bool has_value = i + 1 < argc;
     if (std::strcmp(argv[i], "--policy") == 0 && has_value) {
@@ -98,6 +101,10 @@ int infer_main(int argc, char** argv) {
       char* end = nullptr;
       threads = static_cast<int>(std::strtol(argv[++i], &end, 10));
       if (*end != '\0') return usage();
+    } else if (std::strcmp(argv[i], "--decisions") == 0 && has_value) {
+      decisions_dir = argv[++i];
+    } else if (std::strcmp(argv[i], "--exact-backbone") == 0) {
+      exact_backbone = true;
     } else if (std::strcmp(argv[i], "--dump") == 0) {
       dump = true;
     } else {
@@ -123,10 +130,18 @@ int infer_main(int argc, char** argv) {
     noise = std::move(n.value());
     source.injected = &noise->noise;
   }
+  std::unique_ptr<runtime::LoadedDecisions> decisions;
+  if (!decisions_dir.empty()) {
+    auto dec = runtime::load_decisions_dir(decisions_dir);
+    if (!dec.is_ok()) return fail(dec.status());
+    decisions = std::move(dec.value());
+    source.decisions = &decisions->decisions;
+  }
   const runtime::PolicyInputs& in = loaded.value()->inputs;
   const int64_t batch = in.rgb.present() ? in.rgb.dim(0) : 1;
   runtime::EngineOptions options;
   options.threads = threads;
+  options.exact_backbone = exact_backbone;
   options.max_batch = std::max<int64_t>(batch, 1);
   options.max_traj_len = std::max<int64_t>(in.traj_len, 1);
   // Shape problems are reported against the inputs before any planning.
