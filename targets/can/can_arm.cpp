@@ -224,15 +224,28 @@ bool CanArm::cycle(const CanArmCommand& command, CanArmState* state) {
   }
   std::array<bool, kMaxCanMotors> pending{};
   std::array<int64_t, kMaxCanMotors> tx{};
-  const int64_t start = monotonic_ns();
+  std::array<BusFrame, kMaxCanMotors> frames;
   for (size_t i = 0; i < motor_count_; ++i) {
     MitPayload payload;
     encode_mit_command(*motor_config(i).model, to_motor(i, command.motors[i]), &payload);
+    BusFrame& f = frames[i];
+    f.fd = config_.bus.fd;
+    f.frame.can_id = motor_config(i).send_id;
+    f.frame.len = kMitPayloadBytes;
+    if (f.fd) f.frame.flags = CANFD_BRS;
+    std::memcpy(f.frame.data, payload.data(), payload.size());
     pending[i] = true;
-    if (!send_payload(i, payload, &tx[i])) {
-      safe_stop();
-      return false;
-    }
+  }
+  // One batch for all motors: the round trip of each starts at this send.
+  const int64_t start = monotonic_ns();
+  const int64_t tx_time = realtime_ns();
+  tx.fill(tx_time);
+  size_t sent = 0;
+  if (transport_->send_batch(frames.data(), motor_count_, &sent) != TxOutcome::kSent) {
+    raise(BusFaultKind::kSendFailed, static_cast<int>(sent), frames[sent].frame.can_id, "motor %zu (id 0x%03X): %s",
+          sent, frames[sent].frame.can_id, transport_->last_error());
+    safe_stop();
+    return false;
   }
   CanArmState next = last_;
   if (!collect(&pending, tx, start + config_.bus.reply_timeout_ns, true, &next)) {

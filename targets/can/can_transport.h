@@ -13,6 +13,7 @@
 
 #include <linux/can.h>
 
+#include <cstddef>
 #include <cstdint>
 
 namespace i2a::can {
@@ -32,6 +33,17 @@ class CanTransport {
   // Queues one frame without waiting. kBusy: the send queue is full (a real
   // bus that does not drain, e.g. no other node acknowledging).
   virtual TxOutcome send(const BusFrame& frame) = 0;
+  // Queues frames[0..count) in order, stopping at the first that fails;
+  // *sent counts those queued. One system call where the transport can.
+  virtual TxOutcome send_batch(const BusFrame* frames, size_t count, size_t* sent) {
+    *sent = 0;
+    for (size_t i = 0; i < count; ++i) {
+      const TxOutcome r = send(frames[i]);
+      if (r != TxOutcome::kSent) return r;
+      ++*sent;
+    }
+    return TxOutcome::kSent;
+  }
   // Waits until deadline_ns (CLOCK_MONOTONIC) for one frame that passes the
   // receive filters.
   virtual RxOutcome receive(BusFrame* frame, int64_t deadline_ns) = 0;
