@@ -6,6 +6,7 @@ add_library(i2a_runtime STATIC
   ddpm_sampler.cpp
   pose_convert.cpp
   farthest_point_sampling.cpp
+  flop_count.cpp
   position_code.cpp
   model_weights.cpp
   nn_ops.cpp

@@ -133,6 +133,8 @@ struct EngineCore {
   Buffers buf;
   ArenaReport report;
   InferenceTiming timing;
+  std::vector<double> step_ms;   // d.steps, sized at prepare
+  std::vector<double> image_ms;  // B x ncam, sized at prepare
   bool prepared = false;
 
   OpContext ctx(Precision p) const { return OpContext{kernels, pool.get(), p}; }

@@ -22,6 +22,10 @@ Engine::~Engine() = default;
 const model_format::PolicyConfig& Engine::config() const { return impl_->core.policy->config(); }
 const ArenaReport& Engine::arena_report() const { return impl_->core.report; }
 const InferenceTiming& Engine::last_timing() const { return impl_->core.timing; }
+std::span<const double> Engine::last_step_times() const { return impl_->core.step_ms; }
+std::span<const double> Engine::last_image_times() const {
+  return std::span<const double>(impl_->core.image_ms).first(static_cast<size_t>(impl_->core.timing.images_computed));
+}
 bool Engine::prepared() const { return impl_->core.prepared; }
 
 Result<std::unique_ptr<Engine>> Engine::load(const std::string& policy_path) {
@@ -235,6 +239,8 @@ Status Engine::prepare(const EngineOptions& options) {
   core.pool = std::move(pool.value());
   binder.pack(b.packed);
   build_time_table(core);
+  core.step_ms.assign(static_cast<size_t>(d.steps), 0.0);
+  core.image_ms.assign(static_cast<size_t>(d.B * d.ncam), 0.0);
   core.prepared = true;
   impl_->core = std::move(fresh);
   return Status::ok();
@@ -262,14 +268,19 @@ Status Engine::infer(const PolicyInputs& in, const NoiseSource& noise, std::span
 
   // Encoder.
   const int64_t image = 3 * d.H * d.W;
-  int64_t from_cache = 0;
+  int64_t from_cache = 0, computed = 0;
+  double images_ms = 0;
   for (int64_t b = 0; b < B; ++b)
     for (int64_t cam = 0; cam < d.ncam; ++cam) {
       const int64_t off = (b * d.ncam + cam) * image;
       if (use_camera_cache(core, in.rgb.data.data() + off, in.pcd.data.data() + off, b, cam, obs)) {
         ++from_cache;
       } else {
+        const Clock::time_point t_image = Clock::now();
         run_image(core, in.rgb.data.data() + off, in.pcd.data.data() + off, b, cam, B, obs);
+        const double t = ms(t_image, Clock::now());
+        core.image_ms[static_cast<size_t>(computed++)] = t;
+        images_ms += t;
       }
     }
   run_encoder(core, in, noise.decisions, B, obs);
@@ -331,7 +342,9 @@ Status Engine::infer(const PolicyInputs& in, const NoiseSource& noise, std::span
     emit(obs, "steps_x0_rot", {d.steps, B, L, 6}, k * B * L * 6, buf.x0_rot, B * L * 6);
     emit(obs, "steps_prev_pos", {d.steps, B, L, 3}, k * B * L * 3, buf.pos, B * L * 3);
     emit(obs, "steps_prev_rot", {d.steps, B, L, 6}, k * B * L * 6, buf.rot, B * L * 6);
-    worst_step = std::max(worst_step, ms(t_step, Clock::now()));
+    const double step_time = ms(t_step, Clock::now());
+    core.step_ms[static_cast<size_t>(k)] = step_time;
+    worst_step = std::max(worst_step, step_time);
   }
   const Clock::time_point t_denoised = Clock::now();
 
@@ -354,6 +367,8 @@ Status Engine::infer(const PolicyInputs& in, const NoiseSource& noise, std::span
   core.timing.worst_step_ms = worst_step;
   core.timing.total_ms = ms(t_start, Clock::now());
   core.timing.cameras_from_cache = from_cache;
+  core.timing.images_ms = images_ms;
+  core.timing.images_computed = computed;
   return Status::ok();
 }
 

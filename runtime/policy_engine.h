@@ -57,6 +57,8 @@ struct InferenceTiming {
   double worst_step_ms = 0;  // the slowest single step
   double total_ms = 0;
   int64_t cameras_from_cache = 0;  // camera images whose features were reused
+  double images_ms = 0;            // backbone + FPN of the images computed (not cached)
+  int64_t images_computed = 0;
 };
 
 class Engine {
@@ -77,6 +79,10 @@ class Engine {
   const model_format::PolicyConfig& config() const;
   const ArenaReport& arena_report() const;
   const InferenceTiming& last_timing() const;
+  // Per-step wall times of the last infer() (steps of the schedule) and of
+  // each computed image's backbone + FPN (images_computed entries).
+  std::span<const double> last_step_times() const;
+  std::span<const double> last_image_times() const;
   bool prepared() const;
 
  private:
