@@ -26,13 +26,16 @@ LoopStatus ControlLoop::status() const noexcept {
     out.active_id = status_id_.load(std::memory_order_relaxed);
     out.active_start_tick = status_start_.load(std::memory_order_relaxed);
     out.mode = static_cast<ControlMode>(status_mode_.load(std::memory_order_relaxed));
-    for (int j = 0; j < kArmDof; ++j) out.hold_q[j] = status_hold_[j].load(std::memory_order_relaxed);
+    for (int j = 0; j < kArmDof; ++j) {
+      out.hold_q[j] = status_hold_[j].load(std::memory_order_relaxed);
+      out.q[j] = status_q_[j].load(std::memory_order_relaxed);
+    }
     std::atomic_thread_fence(std::memory_order_acquire);
     if (status_seq_.load(std::memory_order_relaxed) == before) return out;
   }
 }
 
-void ControlLoop::publish_status() noexcept {
+void ControlLoop::publish_status(const JointVector& measured) noexcept {
   const uint64_t seq = status_seq_.load(std::memory_order_relaxed);
   status_seq_.store(seq + 1, std::memory_order_relaxed);
   std::atomic_thread_fence(std::memory_order_release);
@@ -40,7 +43,10 @@ void ControlLoop::publish_status() noexcept {
   status_id_.store(mode_ == ControlMode::kFollow ? active_id_ : 0, std::memory_order_relaxed);
   status_start_.store(active_.switch_tick, std::memory_order_relaxed);
   status_mode_.store(static_cast<uint8_t>(mode_), std::memory_order_relaxed);
-  for (int j = 0; j < kArmDof; ++j) status_hold_[j].store(hold_q_[j], std::memory_order_relaxed);
+  for (int j = 0; j < kArmDof; ++j) {
+    status_hold_[j].store(hold_q_[j], std::memory_order_relaxed);
+    status_q_[j].store(measured[j], std::memory_order_relaxed);
+  }
   status_seq_.store(seq + 2, std::memory_order_release);
 }
 
@@ -160,14 +166,16 @@ targets::JointCommand ControlLoop::on_tick(const targets::RobotState& state, int
     q_c = history_.q;
     start_brake();
   }
-  const double dt = motion::kTickSeconds * (elapsed > 0 ? elapsed : 1);
-  const JointVector limited = elapsed > 0 ? motion::limit_rate(config_.model, q_c, history_, dt) : q_c;
+  // Over missed ticks the controller carried the last command on; the
+  // guard checks this command against that, one tick later.
+  if (elapsed > 1) history_ = motion::extrapolate(history_, elapsed - 1);
+  const JointVector limited = elapsed > 0 ? motion::limit_rate(config_.model, q_c, history_) : q_c;
   uint8_t was_limited = 0;
   for (int j = 0; j < kArmDof; ++j) {
     if (std::abs(limited[j] - q_c[j]) > 1e-12) was_limited = 1;
   }
   if (was_limited) counters_.limit_interventions.fetch_add(1, std::memory_order_relaxed);
-  history_ = elapsed > 0 ? motion::next_history(limited, history_, dt) : motion::CommandHistory{limited, {}, {}};
+  history_ = elapsed > 0 ? motion::next_history(limited, history_) : motion::CommandHistory{limited, {}, {}};
 
   TickRecord record;
   record.tick = tick_;
@@ -179,7 +187,7 @@ targets::JointCommand ControlLoop::on_tick(const targets::RobotState& state, int
   record.q_c = limited;
   record.dq_c = dq_c;
   log_.record(record);
-  publish_status();
+  publish_status(state.q);
 
   targets::JointCommand command;
   command.q = limited;

@@ -48,6 +48,7 @@ struct LoopStatus {
   int64_t active_start_tick = 0;
   ControlMode mode = ControlMode::kHold;
   robot::JointVector hold_q{};
+  robot::JointVector q{};  // measured at `tick` (the observation's joint state)
 };
 
 // Counters, written by the loop only (relaxed atomics, read anywhere).
@@ -86,7 +87,7 @@ class ControlLoop final : public targets::TickHandler {
  private:
   void take_chunks() noexcept;
   void start_brake() noexcept;
-  void publish_status() noexcept;
+  void publish_status(const robot::JointVector& measured) noexcept;
   void fire_gripper(double s) noexcept;
 
   LoopConfig config_;
@@ -115,7 +116,7 @@ class ControlLoop final : public targets::TickHandler {
   std::atomic<int64_t> status_tick_{-1}, status_start_{0};
   std::atomic<uint64_t> status_id_{0};
   std::atomic<uint8_t> status_mode_{0};
-  std::array<std::atomic<double>, robot::kArmDof> status_hold_{};
+  std::array<std::atomic<double>, robot::kArmDof> status_hold_{}, status_q_{};
 };
 
 }  // namespace i2a::control

@@ -28,6 +28,17 @@ robot::JointVector limit_rate(robot::RobotModel model, const robot::JointVector&
   return out;
 }
 
+CommandHistory extrapolate(const CommandHistory& last, int ticks, double dt) noexcept {
+  CommandHistory out = last;
+  for (int k = 0; k < ticks; ++k) {
+    for (int j = 0; j < robot::kArmDof; ++j) {
+      out.dq[j] += out.ddq[j] * dt;
+      out.q[j] += out.dq[j] * dt;
+    }
+  }
+  return out;
+}
+
 CommandHistory next_history(const robot::JointVector& sent, const CommandHistory& last, double dt) noexcept {
   CommandHistory next;
   next.q = sent;

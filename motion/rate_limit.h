@@ -23,6 +23,11 @@ struct CommandHistory {
 robot::JointVector limit_rate(robot::RobotModel model, const robot::JointVector& commanded,
                               const CommandHistory& last, double dt = kTickSeconds) noexcept;
 
+// What the controller assumes over `ticks` lost packets (libfranka:
+// "FCI assumes a constant acceleration model"): the last command's
+// acceleration continues, velocity and position integrate it tick by tick.
+CommandHistory extrapolate(const CommandHistory& last, int ticks, double dt = kTickSeconds) noexcept;
+
 // Advances the history by one tick with the command actually sent.
 CommandHistory next_history(const robot::JointVector& sent, const CommandHistory& last,
                             double dt = kTickSeconds) noexcept;

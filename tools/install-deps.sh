@@ -19,6 +19,8 @@ packages=(
   # CAN target: libsocketcan, and the VM its test boots (qemu, busybox-static;
   # the kernel itself is downloaded by tools/vm/fetch-kernel.sh, not installed)
   libsocketcan-dev qemu-system-x86 busybox-static
+  # i2a rt-bench: cyclictest (rt-tests) next to the loop, stress-ng for --load
+  rt-tests stress-ng
 )
 
 # Debian's kernel for the CAN VM test, unpacked into a cache (not installed).

@@ -3,6 +3,7 @@
 #include <cmath>
 
 #include "motion/joint_limits.h"
+#include "motion/rate_limit.h"
 #include "robot/franka_kinematics.h"
 #include "robot/franka_model.h"
 
@@ -81,7 +82,8 @@ TargetError SimTarget::check_command(const JointVector& q_c, int elapsed, bool f
       return fail(TargetError::kJointMotionGeneratorPositionLimitsViolation, j, q_c[j], position.upper[j]);
     }
   }
-  const double dt = motion::kTickSeconds * (elapsed > 0 ? elapsed : 1);
+  (void)elapsed;  // missed ticks were carried on: the command is one tick after
+  const double dt = motion::kTickSeconds;
   const motion::VelocityBounds velocity = motion::controller_velocity_bounds(config_.model, q_d_);
   const motion::DerivativeLimits& limits = motion::controller_derivative_limits(config_.model);
   for (int j = 0; j < kArmDof; ++j) {
@@ -131,6 +133,16 @@ TargetError SimTarget::run(TickHandler& handler) noexcept {
         return report_.error;
       }
     }
+    if (elapsed > 1) {
+      // Lost packets: the controller carries the last command on with
+      // constant acceleration; the next command is checked against that.
+      const motion::CommandHistory carried =
+          motion::extrapolate(motion::CommandHistory{q_d_, dq_d_, ddq_d_}, elapsed - 1);
+      q_d_ = carried.q;
+      dq_d_ = carried.dq;
+      q_ = q_d_;
+      dq_ = dq_d_;
+    }
     RobotState state;
     fill_state(&state);
     const JointCommand command = handler.on_tick(state, elapsed);
@@ -142,7 +154,7 @@ TargetError SimTarget::run(TickHandler& handler) noexcept {
       dq_ = dq_d_ = ddq_d_ = JointVector{};
       return error;
     }
-    const double dt = motion::kTickSeconds * (elapsed > 0 ? elapsed : 1);
+    const double dt = motion::kTickSeconds;
     for (int j = 0; j < kArmDof; ++j) {
       const double v = (command.q[j] - q_d_[j]) / dt;
       const double a = (v - dq_d_[j]) / dt;

@@ -6,8 +6,10 @@
 // jerk (backward differences over the elapsed ticks) must stay within the
 // robot's own limits (motion/joint_limits.h: controller_*), the position
 // within the model's joint limits (robot/franka_model.h), the first
-// command of a motion must equal the measured q, and max_missed_ticks
-// consecutive missed ticks stop the motion. A violation
+// command of a motion must equal the measured q, missed ticks carry the
+// last command on with constant acceleration (libfranka: "FCI assumes a
+// constant acceleration model") and the next command is checked against
+// that, and max_missed_ticks consecutive missed ticks stop the motion. A violation
 // stops the motion, is reported with libfranka's error name, and leaves the
 // robot in the error state until recover() (as a reflex does). The state
 // is libfranka-like; O_T_EE is the TCP pose from robot/ forward kinematics.
