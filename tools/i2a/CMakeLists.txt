@@ -17,6 +17,7 @@ target_sources(i2a PRIVATE check_command.cpp)
 
 # 1 kHz loop profiling (control/, targets/): i2a rt-bench.
 target_sources(i2a PRIVATE rt_bench_command.cpp)
+target_link_libraries(i2a PRIVATE i2a_control i2a_target_sim)
 
 # Inference benchmark per stage (runtime/, kernels/): i2a bench.
 target_sources(i2a PRIVATE bench_command.cpp)
