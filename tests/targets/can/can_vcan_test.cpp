@@ -319,6 +319,7 @@ class KeyposeOnce final : public targets::TickHandler {
       : loop_(loop), planner_(planner), goal_(goal), ticks_(ticks) {}
   targets::JointCommand on_tick(const targets::RobotState& state, int elapsed) noexcept override {
     tick_ += elapsed;
+    ++calls;
     loop_.heartbeat();
     // Submit once; again if a stall jumped over the chunk's switch tick (the loop drops it as stale).
     const int64_t stale = loop_.counters().chunks_stale.load();
@@ -331,9 +332,14 @@ class KeyposeOnce final : public targets::TickHandler {
     }
     last = state;
     targets::JointCommand c = loop_.on_tick(state, elapsed);
-    if (tick_ >= ticks_) c.motion_finished = true;
+    // Finish 300 ticks after the loop commands the goal (the motors settle), or at the cap.
+    double off = 0.0;
+    for (int j = 0; j < robot::kArmDof; ++j) off = std::max(off, std::fabs(c.q[j] - goal_[j]));
+    if (off < 1e-9 && at_goal_tick < 0) at_goal_tick = tick_;
+    if (tick_ >= ticks_ || (at_goal_tick >= 0 && tick_ >= at_goal_tick + 300)) c.motion_finished = true;
     return c;
   }
+  int64_t at_goal_tick = -1, calls = 0;
   bool submitted = false;
   int submissions = 0;
   Status submit_status;
@@ -354,19 +360,19 @@ TEST(CanVcan, ControlLoopThroughTheRobotTarget) {
   ASSERT_TRUE(sim.ready());
   auto bus = open_bus("vcan0", c.bus.fd, ReceiveFilters::everything());
   ASSERT_TRUE(bus);
-  // One loop tick per pacer period. TCG emulation cannot finish an 8-motor
-  // exchange within 1 ms (see the figures of the test above), so the loop
-  // runs at I2A_VM_LOOP_PERIOD_US (default 4000) here; on hardware it is 1000.
+  // TCG emulation cannot finish an 8-motor exchange within 1 ms (see the
+  // figures of the 1 ms-deadline test above) and the loop drops a chunk whose
+  // switch tick a late tick jumped over, so by default the loop runs unpaced
+  // here: one tick per exchange, as fast as the kernel stack and the motor
+  // process answer. I2A_VM_LOOP_PERIOD_US > 0 paces it with MonotonicPacer.
   const char* period_env = std::getenv("I2A_VM_LOOP_PERIOD_US");
-  const int64_t period_us = period_env != nullptr ? std::atoll(period_env) : 4000;
-  control::MonotonicPacer pacer(period_us * 1000);
+  const int64_t period_us = period_env != nullptr ? std::atoll(period_env) : 0;
+  control::MonotonicPacer pacer(std::max<int64_t>(period_us, 1) * 1000);
   CanTargetConfig tc;
   tc.arm = c;
   tc.transport = bus.get();
-  tc.pacer = &pacer;
-  // The emulated CPU cannot always finish an 8-motor exchange within 1 ms;
-  // late ticks are counted (and printed) instead of ending the motion.
-  tc.max_missed_ticks = 1000000;
+  tc.pacer = period_us > 0 ? &pacer : nullptr;
+  tc.max_missed_ticks = 1000000;  // paced: late ticks are counted (and printed), not fatal
   auto target = CanRobotTarget::create(tc);
   ASSERT_TRUE(target.is_ok()) << target.status().message();
   targets::RobotState s;
@@ -382,7 +388,7 @@ TEST(CanVcan, ControlLoopThroughTheRobotTarget) {
   planner_config.lead_ticks = 200;
   control::ChunkPlanner planner(loop, planner_config);
   // The keypose takes about a second of loop time at the Franka's limits.
-  const int64_t ticks = 2000;
+  const int64_t ticks = 4000;
   KeyposeOnce driver(loop, planner, goal, ticks);
   pacer.start();
   const int64_t start = monotonic_ns();
@@ -391,15 +397,19 @@ TEST(CanVcan, ControlLoopThroughTheRobotTarget) {
   ASSERT_TRUE(driver.submit_status.is_ok()) << driver.submit_status.message();
   std::printf("I2A-VM-FIGURE control_loop period_us=%lld handler_calls=%lld wall=%.2fs periods=%lld missed_ticks=%lld "
               "overruns=%lld wakeup_late_us p50=%.0f p99=%.0f max=%.0f submissions=%d\n",
-              static_cast<long long>(period_us), static_cast<long long>(pacer.ticks()), wall_s, static_cast<long long>(pacer.ticks() + pacer.missed_ticks()),
+              static_cast<long long>(period_us), static_cast<long long>(driver.calls), wall_s, static_cast<long long>(pacer.ticks() + pacer.missed_ticks()),
               static_cast<long long>(pacer.missed_ticks()), static_cast<long long>(pacer.overruns()),
               pacer.latency().percentile_us(0.5), pacer.latency().percentile_us(0.99),
               static_cast<double>(pacer.latency().max_ns()) / 1000.0, driver.submissions);
-  // Late ticks make the loop's rate limiter step in (the trajectory advances by
-  // the elapsed periods); counted, not failed, under emulation.
   std::printf("I2A-VM-FIGURE control_loop limit_interventions=%lld\n",
               static_cast<long long>(loop.counters().limit_interventions.load()));
   EXPECT_EQ(loop.counters().chunks_switched.load(), 1);
+  // Late ticks make the loop's rate limiter step in; without them it must not.
+  if (period_us == 0) {
+    EXPECT_EQ(loop.counters().limit_interventions.load(), 0);
+  }
+  ASSERT_GE(driver.at_goal_tick, 0) << "the loop never commanded the goal";
+  std::printf("I2A-VM-FIGURE control_loop goal commanded at loop tick %lld\n", static_cast<long long>(driver.at_goal_tick));
   for (int j = 0; j < robot::kArmDof; ++j) EXPECT_NEAR(driver.last.q[j], goal[j], 0.02) << "joint " << j;
   targets::GripperCommand close{targets::GripperCommand::Kind::kMove, 0.03, 0.2};
   EXPECT_EQ(target.value()->gripper(close), targets::TargetError::kNone);
