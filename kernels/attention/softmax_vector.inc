@@ -93,7 +93,13 @@ inline void exp_row(float* row, int64_t n) {
   for (; j < n; ++j) mx = row[j] > mx ? row[j] : mx;
   int64_t k = 0;
   for (; k + W <= n; k += W) store<W>(row + k, exp_nonpositive_v<W>(load<W>(row + k) - mx));
-  for (; k < n; ++k) row[k] = i2a::kernels::exp_nonpositive(row[k] - mx);
+  if (k < n) {  // the tail in one padded vector: lanes are independent, so the same bits
+    float tail[W] = {};
+    const size_t bytes = static_cast<size_t>(n - k) * sizeof(float);
+    std::memcpy(tail, row + k, bytes);
+    store<W>(tail, exp_nonpositive_v<W>(load<W>(tail) - mx));
+    std::memcpy(row + k, tail, bytes);
+  }
 }
 
 inline double row_sum_tail(const float* row, int64_t j, int64_t n, v4d lanes) {

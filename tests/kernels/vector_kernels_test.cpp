@@ -8,6 +8,7 @@
 #include <string>
 
 #include "kernels/dispatch.h"
+#include "kernels/norm/layernorm.h"
 #include "kernels/kernel_list.h"
 #include "tests/kernels/kernel_test_util.h"
 
@@ -53,6 +54,24 @@ TEST(VectorSoftmax, EqualsScalarBitForBit) {
         for (size_t i = 0; i < x.size(); ++i)
           ASSERT_EQ(std::memcmp(&want[i], &got[i], 4), 0) << "index " << i << ": " << got[i] << " vs " << want[i];
       }
+  }
+}
+
+// layernorm_scalar runs four rows' statistics together; each row must come
+// out as when it is normalised alone (the one-row path).
+TEST(LayerNormRows, FourRowBlocksEqualSingleRows) {
+  for (int64_t n : {1, 7, 120, 480}) {
+    for (int64_t rows : {1, 4, 5, 11}) {
+      const uint32_t seed = static_cast<uint32_t>(n * 100 + rows);
+      SCOPED_TRACE("n=" + std::to_string(n) + " rows=" + std::to_string(rows) + " seed=" + std::to_string(seed));
+      const std::vector<float> x = random_vector(static_cast<size_t>(n * rows), seed, 3.0f);
+      const std::vector<float> gamma = random_vector(static_cast<size_t>(n), seed + 1);
+      const std::vector<float> beta = random_vector(static_cast<size_t>(n), seed + 2);
+      std::vector<float> whole(x.size()), single(x.size());
+      layernorm_scalar(x.data(), n, gamma.data(), beta.data(), 1e-5f, whole.data(), 0, rows);
+      for (int64_t r = 0; r < rows; ++r) layernorm_scalar(x.data(), n, gamma.data(), beta.data(), 1e-5f, single.data(), r, r + 1);
+      EXPECT_TRUE(testing::bit_equal(whole, single));
+    }
   }
 }
 
