@@ -17,20 +17,24 @@ bool all_finite(const JointVector& v) {
 }
 }  // namespace
 
+// Seqlock without fences (TSan models only atomics): the writer marks the
+// sequence odd, stores the fields with release, then marks it even with
+// release; the reader loads the sequence and the fields with acquire and
+// checks the sequence again. Reading any field of a newer write makes the
+// second sequence load see that write's odd mark.
 LoopStatus ControlLoop::status() const noexcept {
   LoopStatus out;
   for (;;) {
     const uint64_t before = status_seq_.load(std::memory_order_acquire);
     if (before & 1U) continue;
-    out.tick = status_tick_.load(std::memory_order_relaxed);
-    out.active_id = status_id_.load(std::memory_order_relaxed);
-    out.active_start_tick = status_start_.load(std::memory_order_relaxed);
-    out.mode = static_cast<ControlMode>(status_mode_.load(std::memory_order_relaxed));
+    out.tick = status_tick_.load(std::memory_order_acquire);
+    out.active_id = status_id_.load(std::memory_order_acquire);
+    out.active_start_tick = status_start_.load(std::memory_order_acquire);
+    out.mode = static_cast<ControlMode>(status_mode_.load(std::memory_order_acquire));
     for (int j = 0; j < kArmDof; ++j) {
-      out.hold_q[j] = status_hold_[j].load(std::memory_order_relaxed);
-      out.q[j] = status_q_[j].load(std::memory_order_relaxed);
+      out.hold_q[j] = status_hold_[j].load(std::memory_order_acquire);
+      out.q[j] = status_q_[j].load(std::memory_order_acquire);
     }
-    std::atomic_thread_fence(std::memory_order_acquire);
     if (status_seq_.load(std::memory_order_relaxed) == before) return out;
   }
 }
@@ -38,14 +42,13 @@ LoopStatus ControlLoop::status() const noexcept {
 void ControlLoop::publish_status(const JointVector& measured) noexcept {
   const uint64_t seq = status_seq_.load(std::memory_order_relaxed);
   status_seq_.store(seq + 1, std::memory_order_relaxed);
-  std::atomic_thread_fence(std::memory_order_release);
-  status_tick_.store(tick_, std::memory_order_relaxed);
-  status_id_.store(mode_ == ControlMode::kFollow ? active_id_ : 0, std::memory_order_relaxed);
-  status_start_.store(active_.switch_tick, std::memory_order_relaxed);
-  status_mode_.store(static_cast<uint8_t>(mode_), std::memory_order_relaxed);
+  status_tick_.store(tick_, std::memory_order_release);
+  status_id_.store(mode_ == ControlMode::kFollow ? active_id_ : 0, std::memory_order_release);
+  status_start_.store(active_.switch_tick, std::memory_order_release);
+  status_mode_.store(static_cast<uint8_t>(mode_), std::memory_order_release);
   for (int j = 0; j < kArmDof; ++j) {
-    status_hold_[j].store(hold_q_[j], std::memory_order_relaxed);
-    status_q_[j].store(measured[j], std::memory_order_relaxed);
+    status_hold_[j].store(hold_q_[j], std::memory_order_release);
+    status_q_[j].store(measured[j], std::memory_order_release);
   }
   status_seq_.store(seq + 2, std::memory_order_release);
 }

@@ -27,9 +27,9 @@ bash tools/build.sh Sanitize -DI2A_BUILD_BENCH=OFF >/dev/null
    ctest -j"$jobs" --output-on-failure --timeout 1800 -LE no_sanitize)
 
 echo "== ThreadSanitizer: the thread handoff and 1 vs 2 thread runs"
-I2A_TARGETS="runtime_unit_test runtime_engine_test goal_registration_test goal_stage_test" bash tools/build.sh Tsan -DI2A_BUILD_BENCH=OFF >/dev/null
+I2A_TARGETS="runtime_unit_test runtime_engine_test goal_registration_test goal_stage_test control_handoff_test" bash tools/build.sh Tsan -DI2A_BUILD_BENCH=OFF >/dev/null
 (cd build/tsan && TSAN_OPTIONS="halt_on_error=1 second_deadlock_stack=1" \
-   ctest -j"$jobs" --output-on-failure --timeout 1800 -R "WorkerPool|Determinism|OneAndTwoThreads")
+   ctest -j"$jobs" --output-on-failure --timeout 1800 -R "WorkerPool|Determinism|OneAndTwoThreads|Handoff")
 
 echo "== libFuzzer on every parser"
 bash tools/run-fuzzers.sh "${I2A_FUZZ_SECONDS:-30}"
