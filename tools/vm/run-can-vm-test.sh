@@ -4,15 +4,17 @@
 # the kernel's can/can-raw/can-dev/vcan modules and the static test binaries,
 # runs can_vcan_test on vcan0 against the simulated motor process and reads
 # the verdict from the serial console.
-#   tools/vm/run-can-vm-test.sh TEST_BIN SIM_BIN VCAN_SETUP_BIN ARM_CONFIG WORK_DIR
+#   tools/vm/run-can-vm-test.sh TEST_BIN BENCH_BIN SIM_BIN VCAN_SETUP_BIN ARM_CONFIG WORK_DIR
+# The bench (can_vm_bench) runs after the test passed; its figures are the
+# I2A-VM-BENCH lines.
 # Exit 0 pass, 1 fail, 77 skip (no qemu, or it cannot run here).
 # I2A_VM_SECONDS: length of the 1 kHz run (default 3); I2A_GTEST_ARGS: extra
 # gtest flags inside the VM.
 set -euo pipefail
 here=$(cd "$(dirname "$0")" && pwd)
-[ $# -eq 5 ] || { echo "usage: $0 TEST_BIN SIM_BIN VCAN_SETUP_BIN ARM_CONFIG WORK_DIR" >&2; exit 2; }
-test_bin=$(realpath "$1") sim_bin=$(realpath "$2") setup_bin=$(realpath "$3") config=$(realpath "$4")
-work=$(realpath -m "$5")
+[ $# -eq 6 ] || { echo "usage: $0 TEST_BIN BENCH_BIN SIM_BIN VCAN_SETUP_BIN ARM_CONFIG WORK_DIR" >&2; exit 2; }
+test_bin=$(realpath "$1") bench_bin=$(realpath "$2") sim_bin=$(realpath "$3") setup_bin=$(realpath "$4")
+config=$(realpath "$5") work=$(realpath -m "$6")
 
 if ! command -v qemu-system-x86_64 >/dev/null; then
   echo "SKIP: qemu-system-x86_64 not installed (tools/install-deps.sh installs qemu-system-x86)"; exit 77
@@ -28,6 +30,7 @@ root=$work/root
 cp "$busybox" "$root"/bin/busybox
 cp "$kernel_dir"/*.ko* "$root"/lib/modules/
 cp "$test_bin" "$root"/bin/can_vcan_test
+cp "$bench_bin" "$root"/bin/can_vm_bench
 cp "$sim_bin" "$root"/bin/i2a-can-sim-motors
 cp "$setup_bin" "$root"/bin/i2a-vm-vcan-setup
 cp "$config" "$root"/etc/arm.conf
@@ -36,7 +39,8 @@ chmod +x "$root"/init
 cat > "$root"/etc/i2a-vm.env <<ENV
 export I2A_SIM_MOTORS=/bin/i2a-can-sim-motors
 export I2A_ARM_CONFIG=/etc/arm.conf
-export I2A_VM_SECONDS=${I2A_VM_SECONDS:-3}
+export I2A_VM_SECONDS=${I2A_VM_SECONDS:-2}
+I2A_BENCH_TICKS=${I2A_BENCH_TICKS:-3000}
 I2A_GTEST_ARGS="${I2A_GTEST_ARGS:-}"
 ENV
 (cd "$root" && find . | "$busybox" cpio -o -H newc 2>/dev/null | gzip -1 > "$work"/initramfs.gz)

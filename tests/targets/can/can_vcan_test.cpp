@@ -33,6 +33,7 @@
 #include "targets/can/can_arm.h"
 #include "targets/can/can_robot_target.h"
 #include "targets/can/socketpair_transport.h"
+#include "tests/targets/can/sim_motors_process.h"
 #include "targets/can/interface_state.h"
 #include "targets/can/simulated_motors.h"
 #include "targets/can/socketcan_transport.h"
@@ -139,51 +140,6 @@ TEST(CanVcan, InterfaceStateOfAVirtualLink) {
   EXPECT_FALSE(read_interface_state("nosuch0").is_ok());
 }
 
-// The simulated motors as a child process on vcan0.
-class SimMotorsProcess {
- public:
-  explicit SimMotorsProcess(const std::string& fault) {
-    const char* exe = std::getenv("I2A_SIM_MOTORS");
-    const char* config = std::getenv("I2A_ARM_CONFIG");
-    if (exe == nullptr || config == nullptr) return;
-    int out[2];
-    if (pipe(out) != 0) return;
-    pid_ = fork();
-    if (pid_ == 0) {
-      dup2(out[1], 1);
-      close(out[0]);
-      std::vector<const char*> args = {exe, "--config", config, "--interface", "vcan0"};
-      if (!fault.empty()) {
-        args.push_back("--fault");
-        args.push_back(fault.c_str());
-      }
-      args.push_back(nullptr);
-      execv(exe, const_cast<char* const*>(args.data()));
-      _exit(127);
-    }
-    close(out[1]);
-    // Wait for "sim-motors: ready" so no command is sent before the motors listen.
-    char line[256];
-    FILE* f = fdopen(out[0], "r");
-    ready_ = f != nullptr && std::fgets(line, sizeof(line), f) != nullptr &&
-             std::string(line).find("ready") != std::string::npos;
-    output_ = f;
-  }
-  ~SimMotorsProcess() {
-    if (pid_ > 0) {
-      kill(pid_, SIGTERM);
-      int status = 0;
-      waitpid(pid_, &status, 0);
-    }
-    if (output_ != nullptr) std::fclose(output_);
-  }
-  bool ready() const { return ready_; }
-
- private:
-  pid_t pid_ = -1;
-  bool ready_ = false;
-  FILE* output_ = nullptr;
-};
 
 ArmConfig vm_config() {
   const char* path = std::getenv("I2A_ARM_CONFIG");
@@ -229,7 +185,7 @@ CanArmCommand hold_command(const ArmConfig& c, const std::array<double, kMaxCanM
 TEST(CanVcan, ArmAtOneKilohertzAgainstSimulatedMotorProcess) {
   SKIP_WITHOUT_SIM();
   ArmConfig c = vm_config();
-  SimMotorsProcess sim("");
+  testing::SimMotorsProcess sim("");
   ASSERT_TRUE(sim.ready());
   auto bus = open_bus("vcan0", c.bus.fd, ReceiveFilters::everything());
   ASSERT_TRUE(bus);
@@ -242,7 +198,7 @@ TEST(CanVcan, ArmAtOneKilohertzAgainstSimulatedMotorProcess) {
     centre[i] = std::clamp(s.motors[i].q, m.min_rad + 0.1, m.max_rad - 0.1);
   }
   const char* seconds_env = std::getenv("I2A_VM_SECONDS");
-  const int ticks = static_cast<int>(1000 * (seconds_env != nullptr ? std::atof(seconds_env) : 3.0));
+  const int ticks = static_cast<int>(1000 * (seconds_env != nullptr ? std::atof(seconds_env) : 2.0));
   std::vector<int64_t> round_trip, cycle, tick_late;
   round_trip.reserve(static_cast<size_t>(ticks) * arm.motor_count());
   cycle.reserve(static_cast<size_t>(ticks));
@@ -276,38 +232,13 @@ TEST(CanVcan, ArmAtOneKilohertzAgainstSimulatedMotorProcess) {
   }
   arm.disable();
   const Percentiles rt = percentiles(round_trip), cy = percentiles(cycle), late = percentiles(tick_late);
-  std::printf("I2A-VM-FIGURE ticks=%d motors=%zu round_trip_us median=%.1f p99=%.1f max=%.1f\n", ticks,
+  std::printf("I2A-VM-INFO ticks=%d motors=%zu round_trip_us median=%.1f p99=%.1f max=%.1f\n", ticks,
               arm.motor_count(), rt.median_us, rt.p99_us, rt.max_us);
-  std::printf("I2A-VM-FIGURE bus_exchange_per_tick_us median=%.1f p99=%.1f max=%.1f over_1ms=%d\n", cy.median_us,
+  std::printf("I2A-VM-INFO bus_exchange_per_tick_us median=%.1f p99=%.1f max=%.1f over_1ms=%d\n", cy.median_us,
               cy.p99_us, cy.max_us, over_1ms);
-  std::printf("I2A-VM-FIGURE tick_wakeup_late_us median=%.1f p99=%.1f max=%.1f missed_ticks=%d\n", late.median_us,
+  std::printf("I2A-VM-INFO tick_wakeup_late_us median=%.1f p99=%.1f max=%.1f missed_ticks=%d\n", late.median_us,
               late.p99_us, late.max_us, missed);
   EXPECT_EQ(arm.fault().kind, BusFaultKind::kNone);
-  // Baseline in the same VM run: the same exchanges over the socketpair bus
-  // with the simulated motors on a thread of this process.
-  {
-    auto pair = SocketpairTransport::create(c.bus.fd, ReceiveFilters::everything());
-    ASSERT_TRUE(pair.is_ok());
-    SimulatedMotors motors(c, pair->motors.get());
-    std::thread serving([&] {
-      while (motors.serve_until(monotonic_ns() + 5000000)) {
-      }
-    });
-    CanArm local(c, pair->host.get());
-    CanArmState ls;
-    ASSERT_TRUE(local.enable(&ls).is_ok()) << local.fault().message.data();
-    std::vector<int64_t> local_cycle;
-    for (int t = 0; t < 1000; ++t) {
-      ASSERT_TRUE(local.cycle(hold_command(c, centre, 0.0, 0.0), &ls)) << local.fault().message.data();
-      local_cycle.push_back(ls.cycle_ns);
-    }
-    local.disable();
-    pair->host->shut_down();
-    serving.join();
-    const Percentiles base = percentiles(local_cycle);
-    std::printf("I2A-VM-FIGURE socketpair_exchange_per_tick_us median=%.1f p99=%.1f max=%.1f; vcan/socketpair median ratio %.2f\n",
-                base.median_us, base.p99_us, base.max_us, cy.median_us / base.median_us);
-  }
 }
 
 // The project's loop, unchanged, on the real kernel stack: ControlLoop +
@@ -356,7 +287,7 @@ class KeyposeOnce final : public targets::TickHandler {
 TEST(CanVcan, ControlLoopThroughTheRobotTarget) {
   SKIP_WITHOUT_SIM();
   ArmConfig c = vm_config();
-  SimMotorsProcess sim("");
+  testing::SimMotorsProcess sim("");
   ASSERT_TRUE(sim.ready());
   auto bus = open_bus("vcan0", c.bus.fd, ReceiveFilters::everything());
   ASSERT_TRUE(bus);
@@ -395,13 +326,13 @@ TEST(CanVcan, ControlLoopThroughTheRobotTarget) {
   ASSERT_EQ(target.value()->run(driver), targets::TargetError::kNone) << target.value()->last_fault().message.data();
   const double wall_s = static_cast<double>(monotonic_ns() - start) * 1e-9;
   ASSERT_TRUE(driver.submit_status.is_ok()) << driver.submit_status.message();
-  std::printf("I2A-VM-FIGURE control_loop period_us=%lld handler_calls=%lld wall=%.2fs periods=%lld missed_ticks=%lld "
+  std::printf("I2A-VM-INFO control_loop period_us=%lld handler_calls=%lld wall=%.2fs periods=%lld missed_ticks=%lld "
               "overruns=%lld wakeup_late_us p50=%.0f p99=%.0f max=%.0f submissions=%d\n",
               static_cast<long long>(period_us), static_cast<long long>(driver.calls), wall_s, static_cast<long long>(pacer.ticks() + pacer.missed_ticks()),
               static_cast<long long>(pacer.missed_ticks()), static_cast<long long>(pacer.overruns()),
               pacer.latency().percentile_us(0.5), pacer.latency().percentile_us(0.99),
               static_cast<double>(pacer.latency().max_ns()) / 1000.0, driver.submissions);
-  std::printf("I2A-VM-FIGURE control_loop limit_interventions=%lld\n",
+  std::printf("I2A-VM-INFO control_loop limit_interventions=%lld\n",
               static_cast<long long>(loop.counters().limit_interventions.load()));
   EXPECT_EQ(loop.counters().chunks_switched.load(), 1);
   // Late ticks make the loop's rate limiter step in; without them it must not.
@@ -409,7 +340,7 @@ TEST(CanVcan, ControlLoopThroughTheRobotTarget) {
     EXPECT_EQ(loop.counters().limit_interventions.load(), 0);
   }
   ASSERT_GE(driver.at_goal_tick, 0) << "the loop never commanded the goal";
-  std::printf("I2A-VM-FIGURE control_loop goal commanded at loop tick %lld\n", static_cast<long long>(driver.at_goal_tick));
+  std::printf("I2A-VM-INFO control_loop goal commanded at loop tick %lld\n", static_cast<long long>(driver.at_goal_tick));
   for (int j = 0; j < robot::kArmDof; ++j) EXPECT_NEAR(driver.last.q[j], goal[j], 0.02) << "joint " << j;
   targets::GripperCommand close{targets::GripperCommand::Kind::kMove, 0.03, 0.2};
   EXPECT_EQ(target.value()->gripper(close), targets::TargetError::kNone);
@@ -428,7 +359,7 @@ TEST_P(CanVcanFault, EndsInSafeStopSeenOnTheBus) {
   SKIP_WITHOUT_SIM();
   const VmFault vf = GetParam();
   ArmConfig c = vm_config();
-  SimMotorsProcess sim(std::string(vf.sim) + ":3:30");
+  testing::SimMotorsProcess sim(std::string(vf.sim) + ":3:30");
   ASSERT_TRUE(sim.ready());
   auto bus = open_bus("vcan0", c.bus.fd, ReceiveFilters::everything());
   // The monitor hears the arm's frames (vcan loopback to other sockets).
