@@ -18,7 +18,7 @@ bash tools/build.sh Release >/dev/null
 (cd build/release && ctest -j"$jobs" --output-on-failure --timeout 900 -LE vm)
 
 echo "== CAN target on a real kernel CAN stack (Debian's kernel under qemu, vcan0)"
-(cd build/release && ctest --output-on-failure --timeout 400 -L vm)
+(cd build/release && ctest -V --timeout 400 -L vm)
 [ "${I2A_QUICK:-0}" = 1 ] && exit 0
 
 echo "== ASan + UBSan build and tests"
@@ -27,9 +27,9 @@ bash tools/build.sh Sanitize -DI2A_BUILD_BENCH=OFF >/dev/null
    ctest -j"$jobs" --output-on-failure --timeout 1800 -LE no_sanitize)
 
 echo "== ThreadSanitizer: the thread handoff and 1 vs 2 thread runs"
-I2A_TARGETS="runtime_unit_test runtime_engine_test goal_registration_test goal_stage_test control_handoff_test" bash tools/build.sh Tsan -DI2A_BUILD_BENCH=OFF >/dev/null
+I2A_TARGETS="runtime_unit_test runtime_engine_test goal_registration_test goal_stage_test control_handoff_test can_arm_test can_robot_target_test" bash tools/build.sh Tsan -DI2A_BUILD_BENCH=OFF >/dev/null
 (cd build/tsan && TSAN_OPTIONS="halt_on_error=1 second_deadlock_stack=1" \
-   ctest -j"$jobs" --output-on-failure --timeout 1800 -R "WorkerPool|Determinism|OneAndTwoThreads|Handoff")
+   ctest -j"$jobs" --output-on-failure --timeout 1800 -R "WorkerPool|Determinism|OneAndTwoThreads|Handoff|CanArm|CanRobotTarget")
 
 echo "== libFuzzer on every parser"
 bash tools/run-fuzzers.sh "${I2A_FUZZ_SECONDS:-30}"
