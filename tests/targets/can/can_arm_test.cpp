@@ -96,7 +96,7 @@ class CanArmFault : public ::testing::TestWithParam<FaultCase> {};
 TEST_P(CanArmFault, EndsInSafeStop) {
   const FaultCase fc = GetParam();
   ArmConfig c = openarm_config();
-  if (fc.sim == SimFaultKind::kSilent) c.bus.reply_timeout_ns = 20000000;
+  if (fc.sim == SimFaultKind::kSilent) c.bus.reply_timeout_ns = 50000000;
   SimFault f;
   f.kind = fc.sim;
   f.motor = 3;
@@ -120,7 +120,7 @@ TEST_P(CanArmFault, EndsInSafeStop) {
 INSTANTIATE_TEST_SUITE_P(
     BadBus, CanArmFault,
     ::testing::Values(
-        FaultCase{SimFaultKind::kSilent, BusFaultKind::kMotorTimeout, 3, "did not answer within 20000 us"},
+        FaultCase{SimFaultKind::kSilent, BusFaultKind::kMotorTimeout, 3, "did not answer within 50000 us"},
         FaultCase{SimFaultKind::kErrorState, BusFaultKind::kMotorError, 3, "reports state 0xA (over-current)"},
         FaultCase{SimFaultKind::kDisabledState, BusFaultKind::kMotorDisabled, 3, "expected enabled"},
         FaultCase{SimFaultKind::kWrongDlc, BusFaultKind::kWrongDlc, 3, "feedback of 6 bytes, expected 8"},

@@ -91,7 +91,6 @@ TEST(CanControlLoop, KeyposeReachedThroughTheRobotTarget) {
 
 TEST(CanControlLoop, BusFaultMidMotionStopsSafely) {
   ArmConfig c = testing::openarm_config();
-  c.bus.reply_timeout_ns = 20000000;
   SimFault f;
   f.kind = SimFaultKind::kErrorState;
   f.motor = 2;

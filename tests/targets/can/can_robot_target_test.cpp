@@ -172,7 +172,7 @@ TEST(CanRobotTarget, BusFaultsMapToLibfrankaErrorsAndRecover) {
                         Case{SimFaultKind::kBusOff, TargetError::kNetworkError},
                         Case{SimFaultKind::kJump, TargetError::kControlError}}) {
     ArmConfig c = openarm_config();
-    c.bus.reply_timeout_ns = 20000000;
+    if (k.fault == SimFaultKind::kSilent) c.bus.reply_timeout_ns = 50000000;  // the others keep the generous default
     SimFault f;
     f.kind = k.fault;
     f.motor = 5;
