@@ -17,6 +17,7 @@ add_library(i2a_target_can STATIC
   simulated_motors.cpp
   can_arm_kinematics.cpp
   can_robot_target.cpp
+  arm_bus.cpp
 )
 target_include_directories(i2a_target_can PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(i2a_target_can

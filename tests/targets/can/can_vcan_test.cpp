@@ -30,6 +30,7 @@
 #include "control/chunk_planner.h"
 #include "control/control_loop.h"
 #include "control/monotonic_pacer.h"
+#include "targets/can/arm_bus.h"
 #include "targets/can/can_arm.h"
 #include "targets/can/can_robot_target.h"
 #include "targets/can/socketpair_transport.h"
@@ -138,6 +139,12 @@ TEST(CanVcan, InterfaceStateOfAVirtualLink) {
   EXPECT_FALSE(s->has_controller);
   EXPECT_TRUE(check_interface_ready("vcan0", 1000000).is_ok());
   EXPECT_FALSE(read_interface_state("nosuch0").is_ok());
+  ArmConfig c;
+  c.bus.interface = "nosuch0";
+  auto bus = open_arm_bus(c);
+  ASSERT_FALSE(bus.is_ok());
+  EXPECT_NE(bus.status().message().find("CAN interface 'nosuch0': no such interface"), std::string::npos)
+      << bus.status().message();
 }
 
 
