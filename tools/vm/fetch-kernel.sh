@@ -23,11 +23,17 @@ if [ -z "$package" ]; then
   echo "fetch-kernel: apt-cache knows no linux-image-amd64 (run apt-get update)" >&2
   exit 1
 fi
-release=${package#linux-image-}
-if ! ls "$package"_*.deb >/dev/null 2>&1; then
+download() {
   # apt's sandbox user cannot write root-owned folders; download as root there.
-  apt-get download -q "$package" -o APT::Sandbox::User=root >&2
+  apt-get download -q "$1" -o APT::Sandbox::User=root >&2
+}
+if ! ls "$package"_*.deb >/dev/null 2>&1 && ! download "$package"; then
+  # A stale package index names a kernel the mirror no longer has: refresh once.
+  apt-get update -q >&2 || true
+  package=$(find_package)
+  [ -n "$package" ] && download "$package" || { echo "fetch-kernel: cannot download the kernel package" >&2; exit 1; }
 fi
+release=${package#linux-image-}
 rm -rf extract && mkdir extract
 dpkg-deb -x "$package"_*.deb extract
 mkdir -p "$release"

@@ -8,6 +8,8 @@
 
 #include <cstring>
 
+#include "targets/can/interface_state.h"
+#include "targets/can/socketcan_transport.h"
 #include "targets/can/socketpair_transport.h"
 
 namespace i2a::can {
@@ -122,6 +124,38 @@ TEST(CanSocketpairTransport, FullQueueIsBusyAndClosedPeerIsAnError) {
   for (int i = 0; i <= sent && r == RxOutcome::kFrame; ++i) r = pair->motors->receive(&got, monotonic_ns() + 100000000);
   EXPECT_EQ(r, RxOutcome::kError);
   EXPECT_EQ(pair->motors->send(frame(0x1, 8, false)), TxOutcome::kError);
+}
+
+}  // namespace
+}  // namespace i2a::can
+
+namespace i2a::can {
+namespace {
+
+// libsocketcan's view on this host (no CAN needed): the loopback link has no
+// CAN controller, an absent interface is an error naming it.
+TEST(CanInterfaceState, VirtualAndMissingLinks) {
+  auto lo = read_interface_state("lo");
+  ASSERT_TRUE(lo.is_ok()) << lo.status().message();
+  EXPECT_FALSE(lo->has_controller);
+  EXPECT_TRUE(check_interface_ready("lo", 1000000).is_ok());
+  auto missing = read_interface_state("nosuch0");
+  ASSERT_FALSE(missing.is_ok());
+  EXPECT_EQ(missing.status().message(), "CAN interface 'nosuch0': no such interface");
+  EXPECT_STREQ(controller_state_name(ControllerState::kBusOff), "BUS-OFF");
+}
+
+TEST(CanSocketCanTransport, OpenFailsWithANamedReason) {
+  SocketCanOptions o;
+  o.interface = "";
+  auto t = SocketCanTransport::open(o);
+  ASSERT_FALSE(t.is_ok());
+  EXPECT_NE(t.status().message().find("expected a name of 1 to 15 characters"), std::string::npos);
+  o.interface = "vcan0";
+  t = SocketCanTransport::open(o);
+  if (kernel_has_can_raw()) GTEST_SKIP() << "this kernel has CAN; the VM test covers opening";
+  ASSERT_FALSE(t.is_ok());
+  EXPECT_NE(t.status().message().find("this kernel has no CAN support"), std::string::npos) << t.status().message();
 }
 
 }  // namespace
