@@ -147,7 +147,7 @@ TargetError CanRobotTarget::read_once(targets::RobotState* state) noexcept {
     if (claim.owned() && !arm_->stopped() && !exchange(q_d_, JointVector{}, kTick)) stop_with(bus_error());
   }
   fill_state(state);
-  return error_state_ == TargetError::kNone ? TargetError::kNone : error_state_;
+  return error_state_.load();
 }
 
 TargetError CanRobotTarget::run(targets::TickHandler& handler) noexcept {
@@ -231,7 +231,7 @@ TargetError CanRobotTarget::recover() noexcept {
     arm_ = std::make_unique<CanArm>(config_.arm, config_.transport);
     if (!arm_->enable(&bus_).is_ok()) {
       error_state_ = bus_error();
-      return error_state_;
+      return error_state_.load();
     }
     for (int j = 0; j < kArmDof; ++j) q_d_[j] = bus_.motors[j].q;
     if (config_.arm.gripper.present) {

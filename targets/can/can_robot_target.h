@@ -77,7 +77,7 @@ class CanRobotTarget final : public targets::RobotTarget {
   robot::JointVector q_d_{}, dq_d_{}, ddq_d_{};
   double time_ = 0.0;
   int64_t missed_ticks_ = 0;
-  targets::TargetError error_state_ = targets::TargetError::kNone;
+  std::atomic<targets::TargetError> error_state_{targets::TargetError::kNone};  // read by the gripper thread
   std::array<uint8_t, 100> received_{};
   int received_index_ = 0, received_count_ = 100;
   // Gripper: target angle and speed (rad/s) set by gripper(), commanded angle stepped by the bus owner.
