@@ -180,8 +180,24 @@ bool CanArm::collect(std::array<bool, kMaxCanMotors>* pending, const std::array<
   return true;
 }
 
-Status CanArm::enable(CanArmState* state) {
+Status CanArm::enable(CanArmState* state, bool clear_errors) {
   if (stopped_) return Status::error("CAN arm '" + config_.name + "': already stopped (" + fault_.message.data() + ")");
+  if (clear_errors) {
+    size_t sent = 0;
+    for (size_t i = 0; i < motor_count_; ++i) {
+      if (motor_config(i).model->family != MotorFamily::kDamiao) continue;
+      if (!send_payload(i, encode_special(SpecialCommand::kClearError), nullptr)) {
+        safe_stop();
+        return Status::error("CAN arm '" + config_.name + "': clear error failed: " + fault_.message.data());
+      }
+      ++sent;
+    }
+    // Their answers (state frames, possibly still naming the old fault) are not the state to start from.
+    BusFrame frame;
+    const int64_t deadline = monotonic_ns() + config_.bus.reply_timeout_ns;
+    for (size_t n = 0; n < sent && transport_->receive(&frame, deadline) == RxOutcome::kFrame; ++n) {
+    }
+  }
   std::array<bool, kMaxCanMotors> pending{};
   std::array<int64_t, kMaxCanMotors> tx{};
   const int64_t start = monotonic_ns();

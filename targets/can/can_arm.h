@@ -53,8 +53,10 @@ class CanArm {
   const ArmConfig& config() const { return config_; }
 
   // Sends enable to every motor and waits for each one's feedback, which
-  // becomes the initial state. On failure the arm is stopped safely.
-  Status enable(CanArmState* state);
+  // becomes the initial state. clear_errors: first the clear-error frame to
+  // every DaMiao motor (a latched fault survives enable otherwise). On
+  // failure the arm is stopped safely.
+  Status enable(CanArmState* state, bool clear_errors = false);
   // One control cycle; false after a fault (see fault()).
   bool cycle(const CanArmCommand& command, CanArmState* state);
   // Zero velocity, then disable, to every motor; idempotent.

@@ -229,7 +229,7 @@ TargetError CanRobotTarget::recover() noexcept {
   if (arm_->stopped()) {
     // A fresh arm: the stopped one keeps its fault for the report; motors are enabled anew.
     arm_ = std::make_unique<CanArm>(config_.arm, config_.transport);
-    if (!arm_->enable(&bus_).is_ok()) {
+    if (!arm_->enable(&bus_, true).is_ok()) {
       error_state_ = bus_error();
       return error_state_.load();
     }

@@ -160,7 +160,12 @@ bool SimulatedMotors::handle(const BusFrame& frame) {
         case SpecialCommand::kEnable: kind = ReceivedKind::kEnable; m.enabled = true; break;
         case SpecialCommand::kDisable: kind = ReceivedKind::kDisable; m.enabled = false; break;
         case SpecialCommand::kSetZero: kind = ReceivedKind::kSetZero; m.q = 0.0; break;
-        case SpecialCommand::kClearError: kind = ReceivedKind::kClearError; break;
+        case SpecialCommand::kClearError:
+          kind = ReceivedKind::kClearError;
+          ++m.clear_errors;
+          // A latched error state is cleared, as the real motors do.
+          if (fault_.kind == SimFaultKind::kErrorState && fault_.motor == i) fault_.kind = SimFaultKind::kNone;
+          break;
       }
     } else {
       kind = ReceivedKind::kMit;

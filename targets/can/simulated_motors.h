@@ -26,7 +26,7 @@ namespace i2a::can {
 enum class SimFaultKind : uint8_t {
   kNone,
   kSilent,         // the motor stops answering
-  kErrorState,     // reports state/error code `code` (DaMiao default 0xA over-current)
+  kErrorState,     // reports state/error code `code` (DaMiao default 0xA over-current) until cleared
   kDisabledState,  // reports "disabled" although it was enabled
   kWrongDlc,       // answers with 6 data bytes
   kWrongIdByte,    // D0 names another motor
@@ -56,6 +56,7 @@ struct SimMotor {
   bool enabled = false;
   uint32_t mit_commands = 0;
   uint32_t frames = 0;
+  uint32_t clear_errors = 0;  // clear-error frames received
   std::array<ReceivedKind, 2> last_kinds{};  // [0] the newest
   MitCommand last_mit;                       // the newest MIT command
 };

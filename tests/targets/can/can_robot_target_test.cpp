@@ -184,11 +184,15 @@ TEST(CanRobotTarget, BusFaultsMapToLibfrankaErrorsAndRecover) {
     EXPECT_EQ(target->run(h), k.expected) << sim_fault_kind_name(k.fault) << ": " << target->last_fault().message.data();
     EXPECT_LT(h.ticks(), 1000);
     EXPECT_NE(target->last_fault().kind, BusFaultKind::kNone);
-    if (k.fault == SimFaultKind::kBusOff) {
-      // Recovery re-enables the motors; the one-shot bus-off is over, so a new motion runs.
+    if (k.fault == SimFaultKind::kBusOff || k.fault == SimFaultKind::kErrorState) {
+      // Recovery clears the motors' errors and re-enables them: the one-shot
+      // bus-off is over, the latched over-current is cleared, a new motion runs.
       ASSERT_EQ(target->recover(), TargetError::kNone) << target->last_fault().message.data();
       SineHandler h2(100, 0.01);
       EXPECT_EQ(target->run(h2), TargetError::kNone) << target->last_fault().message.data();
+      target->shut_down();
+      const SimulatedMotors& sim = bus.finish();
+      for (size_t i = 0; i < sim.motor_count(); ++i) EXPECT_EQ(sim.motor(i).clear_errors, 1u) << "motor " << i;
     }
   }
 }
