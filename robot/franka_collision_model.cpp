@@ -83,10 +83,23 @@ bool self_collision_allowed(Body a, Body b) {
   if (i > j) std::swap(i, j);
   if (i == j) return true;
   const int hand = static_cast<int>(Body::kHand);
-  if (j >= hand && i >= static_cast<int>(Body::kLink6)) return true;  // wrist, hand, fingers
-  if (i <= static_cast<int>(Body::kLink7) && j <= static_cast<int>(Body::kLink7) && j - i <= 1) return true;
-  if (i == static_cast<int>(Body::kLink5) && j == static_cast<int>(Body::kLink7)) return true;
-  return false;
+  // The wrist, the hand and the fingers move as one.
+  if (j >= hand) return i >= static_cast<int>(Body::kLink6);
+  // Arm pairs MoveIt's Panda SRDF (panda_moveit_config) disables as
+  // "Adjacent" or "Never" (cannot touch within the joint limits), plus
+  // link5/link7, whose franka_description volumes overlap at the wrist.
+  static constexpr bool kAllowed[8][8] = {
+      //        0  1  2  3  4  5  6  7
+      /* 0 */ {1, 1, 1, 1, 1, 0, 0, 0},
+      /* 1 */ {1, 1, 1, 1, 1, 0, 0, 0},
+      /* 2 */ {1, 1, 1, 1, 1, 0, 1, 0},
+      /* 3 */ {1, 1, 1, 1, 1, 1, 1, 1},
+      /* 4 */ {1, 1, 1, 1, 1, 1, 1, 1},
+      /* 5 */ {0, 0, 0, 1, 1, 1, 1, 1},
+      /* 6 */ {0, 0, 1, 1, 1, 1, 1, 1},
+      /* 7 */ {0, 0, 0, 1, 1, 1, 1, 1},
+  };
+  return kAllowed[i][j];
 }
 
 namespace {

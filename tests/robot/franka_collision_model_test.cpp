@@ -45,10 +45,19 @@ TEST(FrankaCollisionModel, AdjacentLinksAreAllowedOthersNot) {
   EXPECT_TRUE(self_collision_allowed(Body::kLink3, Body::kLink2));
   EXPECT_TRUE(self_collision_allowed(Body::kHand, Body::kLeftFinger));
   EXPECT_TRUE(self_collision_allowed(Body::kLink7, Body::kHand));
-  EXPECT_FALSE(self_collision_allowed(Body::kLink1, Body::kLink3));
+  EXPECT_TRUE(self_collision_allowed(Body::kLink1, Body::kLink3));  // SRDF "Never"
+  EXPECT_TRUE(self_collision_allowed(Body::kLink6, Body::kLink2));
   EXPECT_FALSE(self_collision_allowed(Body::kLink0, Body::kHand));
   EXPECT_FALSE(self_collision_allowed(Body::kLink2, Body::kLeftFinger));
-  EXPECT_FALSE(self_collision_allowed(Body::kLink4, Body::kLink6));
+  EXPECT_FALSE(self_collision_allowed(Body::kLink1, Body::kLink5));
+  EXPECT_FALSE(self_collision_allowed(Body::kLink7, Body::kLink2));
+  // Symmetric.
+  for (int i = 0; i < kBodyCount; ++i) {
+    for (int j = 0; j < kBodyCount; ++j) {
+      EXPECT_EQ(self_collision_allowed(static_cast<Body>(i), static_cast<Body>(j)),
+                self_collision_allowed(static_cast<Body>(j), static_cast<Body>(i)));
+    }
+  }
 }
 
 // The lever-arm bound must hold for every point of every body: move each

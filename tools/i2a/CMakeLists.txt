@@ -14,6 +14,7 @@ target_link_libraries(i2a PRIVATE i2a_goal)
 
 # Collision check of action chunks (safety/): i2a check.
 target_sources(i2a PRIVATE check_command.cpp)
+target_link_libraries(i2a PRIVATE i2a_safety)
 
 # 1 kHz loop profiling (control/, targets/): i2a rt-bench.
 target_sources(i2a PRIVATE rt_bench_command.cpp)

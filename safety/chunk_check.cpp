@@ -1,0 +1,512 @@
+#include "safety/chunk_check.h"
+
+#include <algorithm>
+#include <cmath>
+#include <string>
+
+#include <fcl/geometry/octree/octree.h>
+#include <fcl/narrowphase/collision.h>
+#include <octomap/OcTree.h>
+
+#include "motion/path_trajectory.h"
+#include "robot/franka_model.h"
+
+namespace i2a::safety {
+namespace {
+
+using robot::Body;
+using robot::JointVector;
+using robot::kArmDof;
+
+bool aabb_overlap(const fcl::CollisionObjectd& a, const fcl::CollisionObjectd& b) {
+  return a.getAABB().overlap(b.getAABB());
+}
+
+// The gap between two disjoint bounding boxes: a lower bound of the
+// distance between what they hold.
+double aabb_gap(const fcl::CollisionObjectd& a, const fcl::CollisionObjectd& b) {
+  const fcl::AABBd& x = a.getAABB();
+  const fcl::AABBd& y = b.getAABB();
+  double gap2 = 0.0;
+  for (int k = 0; k < 3; ++k) {
+    const double g = std::max(x.min_[k] - y.max_[k], y.min_[k] - x.max_[k]);
+    if (g > 0.0) gap2 += g * g;
+  }
+  return std::sqrt(gap2);
+}
+
+// Collision of two objects; `where` gets a contact point when they collide.
+bool collide(const fcl::CollisionObjectd& a, const fcl::CollisionObjectd& b, Eigen::Vector3d* where) {
+  fcl::CollisionRequestd request;
+  fcl::CollisionResultd result;
+  fcl::collide(&a, &b, request, result);
+  if (!result.isCollision()) return false;
+  // Only a rejection pays for the contact point.
+  fcl::CollisionRequestd with_contact(1, true);
+  fcl::CollisionResultd contact;
+  fcl::collide(&a, &b, with_contact, contact);
+  *where = contact.numContacts() > 0 ? contact.getContact(0).pos
+                                     : 0.5 * (a.getAABB().center() + b.getAABB().center());
+  return true;
+}
+
+const char* joint_name(int j) {
+  static constexpr const char* kNames[kArmDof] = {"joint1", "joint2", "joint3", "joint4",
+                                                  "joint5", "joint6", "joint7"};
+  return kNames[j];
+}
+
+bool finite(const JointVector& v) {
+  for (double x : v) {
+    if (!std::isfinite(x)) return false;
+  }
+  return true;
+}
+
+double opening_after(const ChunkPose& pose, double current, double open_above) {
+  return pose.openness >= open_above ? robot::kMaxGripperOpening : current;
+}
+
+}  // namespace
+
+Result<ChunkChecker> ChunkChecker::create(const Scene& scene, const CheckOptions& options) {
+  if (!(options.margin >= 0.001 && options.margin <= 0.2)) {
+    return Status::error("check: margin must lie in [0.001, 0.2] m, got " + std::to_string(options.margin));
+  }
+  if (!(options.place_tolerance >= 0.0 && options.place_tolerance < 1.0)) {
+    return Status::error("check: place tolerance must lie in [0, 1) m");
+  }
+  return ChunkChecker(scene, options);
+}
+
+ChunkChecker::ChunkChecker(const Scene& scene, const CheckOptions& options)
+    : scene_(&scene), options_(options), geometry_(options.margin) {
+  for (int b = 0; b < robot::kBodyCount; ++b) {
+    for (int j = 0; j < kArmDof; ++j) lever_[b][j] = robot::lever_arm(static_cast<Body>(b), j + 1, options.margin);
+  }
+  if (scene.has_held_object()) {
+    const double res = scene.options().resolution;
+    held_dilate_ = static_cast<int>(std::ceil(options.margin / res));
+    held_ = octree_object(build_octree(scene.held_points_in_hand(), res, held_dilate_));
+    // Link7's origin sits 0.107 m behind the hand along its z.
+    double extent = 0.0;
+    for (const Eigen::Vector3d& p : scene.held_points_in_hand()) {
+      extent = std::max(extent, (p - Eigen::Vector3d(0, 0, -robot::kFlangeD)).norm());
+    }
+    extent += (held_dilate_ + 1) * res * std::sqrt(3.0);
+    for (int j = 0; j < kArmDof; ++j) {
+      double chain = 0.0;
+      for (int k = j + 1; k < kArmDof; ++k) chain += std::hypot(robot::kFrankaDh[k].a, robot::kFrankaDh[k].d);
+      held_lever_[j] = chain + extent;
+    }
+  }
+}
+
+void ChunkChecker::reset_clearances() { clearance_.fill(0.0); }
+
+// A lower bound of the distance from element i to the scene's occupied
+// leaves, capped at kClearanceLookahead; <= 0 when a leaf may touch it (then
+// FCL decides exactly). Each leaf cube (centre c, half size h) is bounded by
+// its circumscribed ball: the cube is at least |c - volume| - h*sqrt(3) away.
+// Only leaves inside the element's box grown by the lookahead can be nearer.
+double ChunkChecker::leaf_clearance(int i) const {
+  const fcl::AABBd& box = geometry_.element(i).getAABB();
+  const double look = kClearanceLookahead;
+  const octomap::point3d lo(static_cast<float>(box.min_.x() - look), static_cast<float>(box.min_.y() - look),
+                            static_cast<float>(box.min_.z() - look));
+  const octomap::point3d hi(static_cast<float>(box.max_.x() + look), static_cast<float>(box.max_.y() + look),
+                            static_cast<float>(box.max_.z() + look));
+  Eigen::Vector3d a, b;
+  double radius = 0.0;
+  Eigen::Isometry3d to_box = Eigen::Isometry3d::Identity();
+  if (geometry_.is_box(i)) {
+    to_box = geometry_.box_pose(i).inverse();
+  } else {
+    geometry_.segment(i, &a, &b, &radius);
+  }
+  const Eigen::Vector3d ab = b - a;
+  const double ab2 = std::max(ab.squaredNorm(), 1e-30);
+  double clearance = look;
+  const octomap::OcTree& tree = *scene_->octomap();
+  for (auto it = tree.begin_leafs_bbx(lo, hi), end = tree.end_leafs_bbx(); it != end; ++it) {
+    if (!tree.isNodeOccupied(*it)) continue;
+    const octomap::point3d pc = it.getCoordinate();
+    const Eigen::Vector3d c(pc.x(), pc.y(), pc.z());
+    const double cube = 0.5 * it.getSize() * std::sqrt(3.0);
+    double d;
+    if (geometry_.is_box(i)) {
+      const Eigen::Vector3d local = to_box * c;
+      d = (local.cwiseAbs() - geometry_.box_half_extent(i)).cwiseMax(0.0).norm();
+    } else {
+      const double t = std::clamp((c - a).dot(ab) / ab2, 0.0, 1.0);
+      d = (c - (a + t * ab)).norm() - radius;
+    }
+    clearance = std::min(clearance, d - cube);
+    if (clearance <= 0.0) return clearance;
+  }
+  return clearance;
+}
+
+void ChunkChecker::advance_clearances(const JointVector& bound, double step) {
+  std::array<double, robot::kBodyCount> moved{};
+  for (int b = 0; b < robot::kBodyCount; ++b) {
+    for (int j = 0; j < kArmDof; ++j) moved[b] += lever_[b][j] * bound[j];
+    moved[b] *= step;
+  }
+  for (int i = 0; i < RobotGeometry::kElementCount; ++i) clearance_[i] -= moved[static_cast<int>(geometry_.body(i))];
+}
+
+double ChunkChecker::max_point_speed(const JointVector& bound, bool holding) const {
+  double speed = 0.0;
+  for (int b = 0; b < robot::kBodyCount; ++b) {
+    double v = 0.0;
+    for (int j = 0; j < kArmDof; ++j) v += lever_[b][j] * bound[j];
+    speed = std::max(speed, v);
+  }
+  if (holding) {
+    double v = 0.0;
+    for (int j = 0; j < kArmDof; ++j) v += held_lever_[j] * bound[j];
+    speed = std::max(speed, v);
+  }
+  return speed;
+}
+
+ChunkChecker::StateFailure ChunkChecker::check_state(const JointVector& q, double opening, bool holding,
+                                                     bool allow_held_contact) {
+  StateFailure f;
+  const robot::LinkFrames frames = robot::forward_kinematics(q, scene_->options().base);
+  geometry_.set_state(frames, opening);
+  constexpr int n = RobotGeometry::kElementCount;
+  auto fail = [&](Reason reason, const char* body, ObstacleKind kind, const char* obstacle,
+                  const Eigen::Vector3d& where) {
+    f.failed = true;
+    f.reason = reason;
+    f.body = body;
+    f.kind = kind;
+    f.obstacle = obstacle;
+    f.where = where;
+    return f;
+  };
+  Eigen::Vector3d where;
+  // Self-collision of non-adjacent bodies.
+  for (int i = 0; i < n; ++i) {
+    for (int j = i + 1; j < n; ++j) {
+      const Body a = geometry_.body(i), b = geometry_.body(j);
+      if (robot::self_collision_allowed(a, b)) continue;
+      if (!aabb_overlap(geometry_.element(i), geometry_.element(j))) continue;
+      if (collide(geometry_.element(i), geometry_.element(j), &where)) {
+        return fail(Reason::kSelfCollision, robot::body_name(a), ObstacleKind::kBody, robot::body_name(b), where);
+      }
+    }
+  }
+  // The table plane (link0 stands on it, link1's volume reaches into link0's).
+  if (const fcl::CollisionObjectd* table = scene_->table()) {
+    const double table_z = scene_->options().table_z;
+    for (int i = 0; i < n; ++i) {
+      if (geometry_.body(i) <= Body::kLink1) continue;
+      if (geometry_.element(i).getAABB().min_.z() > table_z) continue;
+      if (collide(geometry_.element(i), *table, &where)) {
+        return fail(Reason::kCollision, robot::body_name(geometry_.body(i)), ObstacleKind::kPlane, "table", where);
+      }
+    }
+  }
+  // Workspace walls bound the hand, the fingers (and the held object below).
+  for (int w = 0; w < scene_->wall_count(); ++w) {
+    for (int i = 0; i < n; ++i) {
+      if (geometry_.body(i) < Body::kHand) continue;
+      if (collide(geometry_.element(i), scene_->wall(w), &where)) {
+        return fail(Reason::kOutsideWorkspace, robot::body_name(geometry_.body(i)), ObstacleKind::kWall,
+                    Scene::wall_name(w), where);
+      }
+    }
+  }
+  // The scene's octree. An element whose clearance, measured at an earlier
+  // state of this path, exceeds everything it can have moved since is free
+  // without a query (clearance_ is reduced by each step's motion bound).
+  if (const fcl::CollisionObjectd* tree = scene_->octree()) {
+    for (int i = 0; i < n; ++i) {
+      if (clearance_[i] > 0.0) continue;
+      if (!aabb_overlap(geometry_.element(i), *tree)) {
+        clearance_[i] = aabb_gap(geometry_.element(i), *tree);
+        continue;
+      }
+      const double d = leaf_clearance(i);
+      if (d > 0.0) {
+        clearance_[i] = d;
+        continue;
+      }
+      if (collide(geometry_.element(i), *tree, &where)) {
+        return fail(Reason::kCollision, robot::body_name(geometry_.body(i)), ObstacleKind::kPoint, "scene", where);
+      }
+    }
+  }
+  if (holding && held_) {
+    held_->setTransform(frames.hand);
+    held_->computeAABB();
+    if (const fcl::CollisionObjectd* table = scene_->table()) {
+      if (held_->getAABB().min_.z() <= scene_->options().table_z && collide(*held_, *table, &where)) {
+        return fail(Reason::kCollision, "held_object", ObstacleKind::kPlane, "table", where);
+      }
+    }
+    for (int w = 0; w < scene_->wall_count(); ++w) {
+      if (collide(*held_, scene_->wall(w), &where)) {
+        return fail(Reason::kOutsideWorkspace, "held_object", ObstacleKind::kWall, Scene::wall_name(w), where);
+      }
+    }
+    if (const fcl::CollisionObjectd* tree = scene_->octree(); tree != nullptr && !allow_held_contact) {
+      if (aabb_overlap(*held_, *tree)) {
+        if (collide(*held_, *tree, &where)) {
+          return fail(Reason::kCollision, "held_object", ObstacleKind::kPoint, "scene", where);
+        }
+      }
+    }
+    // Against the arm itself (not the wrist, hand and fingers that carry it).
+    for (int i = 0; i < n; ++i) {
+      if (geometry_.body(i) >= Body::kLink6) continue;
+      if (aabb_overlap(geometry_.element(i), *held_) && collide(geometry_.element(i), *held_, &where)) {
+        return fail(Reason::kSelfCollision, "held_object", ObstacleKind::kBody, robot::body_name(geometry_.body(i)),
+                    where);
+      }
+    }
+  }
+  return f;
+}
+
+namespace {
+
+// The time at which the loop would reach path parameter s: the path timed as
+// motion::PathTrajectory times it, s(t) inverted by bisection (s(t) never
+// decreases). NaN when the path cannot be timed.
+double time_at(const motion::JointPath& path, robot::RobotModel model, double s, double v0, double a0) {
+  motion::PathTrajectory trajectory;
+  if (!trajectory.plan(path, model, v0, a0).is_ok()) return std::nan("");
+  double lo = 0.0, hi = trajectory.duration();
+  for (int i = 0; i < 60; ++i) {
+    const double mid = 0.5 * (lo + hi);
+    if (trajectory.at(mid).s < s) {
+      lo = mid;
+    } else {
+      hi = mid;
+    }
+  }
+  return hi;
+}
+
+}  // namespace
+
+CheckResult ChunkChecker::check(const motion::PathStart& start, double start_opening,
+                                std::span<const ChunkPose> chunk, double start_path_speed,
+                                double start_path_acceleration) {
+  CheckResult r = check_path(start, start_opening, chunk);
+  Verdict& v = r.verdict;
+  if (!v.accepted && std::isfinite(v.s) && r.path.waypoint_count() > 0) {
+    v.t = time_at(r.path, options_.model, v.s, start_path_speed, start_path_acceleration);
+  }
+  return r;
+}
+
+CheckResult ChunkChecker::check_path(const motion::PathStart& start, double start_opening,
+                                     std::span<const ChunkPose> chunk) {
+  CheckResult r;
+  reset_clearances();
+  Verdict& v = r.verdict;
+  auto reject = [&](Reason reason, int index) {
+    v.accepted = false;
+    v.reason = reason;
+    v.chunk_index = index;
+    return r;
+  };
+  // Input: finite, non-empty, within capacity, unit-able quaternions.
+  if (!finite(start.q) || !finite(start.dq_ds) || !finite(start.d2q_ds2) || !std::isfinite(start_opening)) {
+    v.body = "start_state";
+    return reject(Reason::kNonFiniteInput, -1);
+  }
+  if (chunk.empty() || chunk.size() > static_cast<size_t>(motion::JointPath::kMaxWaypoints)) {
+    v.body = "chunk_length";
+    return reject(Reason::kNonFiniteInput, -1);
+  }
+  for (size_t i = 0; i < chunk.size(); ++i) {
+    const ChunkPose& p = chunk[i];
+    if (!p.position.allFinite() || !p.quaternion_xyzw.allFinite() || !std::isfinite(p.openness) ||
+        p.quaternion_xyzw.norm() < 1e-6) {
+      return reject(Reason::kNonFiniteInput, static_cast<int>(i));
+    }
+  }
+  const robot::JointLimits& limits = robot::joint_limits(options_.model);
+  for (int j = 0; j < kArmDof; ++j) {
+    if (start.q[j] < limits.lower[j] || start.q[j] > limits.upper[j]) {
+      v.obstacle_kind = ObstacleKind::kJointLimit;
+      v.obstacle = joint_name(j);
+      v.s = 0.0;
+      return reject(Reason::kJointLimit, 0);
+    }
+  }
+  // Poses: workspace, then inverse kinematics seeded by the previous solution.
+  const Eigen::Isometry3d to_base = scene_->options().base.inverse();
+  JointVector seed = start.q;
+  std::array<JointVector, motion::JointPath::kMaxWaypoints> waypoints{};
+  int count = 0;
+  const JointVector* previous = &start.q;
+  for (size_t i = 0; i < chunk.size(); ++i) {
+    const ChunkPose& p = chunk[i];
+    const int index = static_cast<int>(i);
+    if (const auto& w = scene_->options().workspace) {
+      if ((p.position.array() < w->min.array()).any() || (p.position.array() > w->max.array()).any()) {
+        v.where = p.position;
+        v.body = "tcp";
+        v.obstacle_kind = ObstacleKind::kWall;
+        v.obstacle = "workspace";
+        return reject(Reason::kOutsideWorkspace, index);
+      }
+    }
+    const Eigen::Vector4d& xyzw = p.quaternion_xyzw;
+    Eigen::Isometry3d target = Eigen::Isometry3d::Identity();
+    target.linear() = Eigen::Quaterniond(xyzw[3], xyzw[0], xyzw[1], xyzw[2]).normalized().toRotationMatrix();
+    target.translation() = p.position;
+    const IkResult ik = solve_ik(options_.model, to_base * target, seed, options_.ik);
+    if (ik.outcome != IkOutcome::kSolved) {
+      v.where = p.position;
+      v.body = "tcp";
+      if (ik.outcome == IkOutcome::kJointLimit) {
+        v.obstacle_kind = ObstacleKind::kJointLimit;
+        v.obstacle = joint_name(ik.limit_joint);
+        return reject(Reason::kJointLimit, index);
+      }
+      return reject(Reason::kUnreachable, index);
+    }
+    r.ik_solutions[r.ik_count++] = ik.q;
+    seed = ik.q;
+    // A pose the arm is already at adds no knot (JointPath needs distinct knots).
+    double d2 = 0.0;
+    for (int j = 0; j < kArmDof; ++j) d2 += (ik.q[j] - (*previous)[j]) * (ik.q[j] - (*previous)[j]);
+    if (std::sqrt(d2) <= 10 * motion::JointPath::kMinKnotDistance) continue;
+    waypoints[count] = ik.q;
+    r.waypoint_chunk_index[count] = index;
+    previous = &waypoints[count];
+    ++count;
+  }
+
+  // Gripper and held object along the chunk: per waypoint, the opening on
+  // the way there and after arriving.
+  const bool held_at_start = scene_->has_held_object() && start_opening < scene_->options().gripper_closed_below;
+  const ChunkPose& last = chunk.back();
+  const bool placing = held_at_start && last.openness >= options_.gripper_open_above;
+  const Eigen::Vector3d last_tcp = last.position;
+
+  double opening = std::clamp(start_opening, 0.0, robot::kMaxGripperOpening);
+  bool holding = held_at_start;
+  int states = 0;
+  auto state_failure = [&](const StateFailure& f, double s, int index) {
+    v.accepted = false;
+    v.reason = f.reason;
+    v.body = f.body;
+    v.obstacle_kind = f.kind;
+    v.obstacle = f.obstacle;
+    v.where = f.where;
+    v.s = s;
+    v.chunk_index = index;
+    v.states_checked = states;
+  };
+
+  if (count == 0) {
+    // Every pose is the start: check the start state once.
+    const StateFailure f = check_state(start.q, opening, holding, false);
+    ++states;
+    if (f.failed) {
+      state_failure(f, 0.0, 0);
+      return r;
+    }
+    v.states_checked = states;
+    return r;
+  }
+  if (Status st = r.path.build(start, std::span<const JointVector>(waypoints.data(), static_cast<size_t>(count)));
+      !st.is_ok()) {
+    // Validated above; a failure here is a path that cannot be built from
+    // these solutions, never something to move along.
+    return reject(Reason::kUnreachable, r.waypoint_chunk_index[0]);
+  }
+
+  const double margin = options_.margin;
+  // Fingers that open are checked on the way out in steps no larger than the
+  // margin; an object released there stays behind and is no longer carried.
+  auto gripper_actions = [&](int from, int to, const JointVector& q, double s, int index) {
+    for (int p = from; p <= to; ++p) {
+      const ChunkPose& pose = chunk[static_cast<size_t>(p)];
+      const double next = opening_after(pose, opening, options_.gripper_open_above);
+      if (next != opening) {
+        const int steps = static_cast<int>(std::ceil(std::abs(next - opening) / margin));
+        for (int k = 1; k <= steps; ++k) {
+          const double w = opening + (next - opening) * k / steps;
+          const StateFailure f = check_state(q, w, false, true);
+          ++states;
+          if (f.failed) {
+            state_failure(f, s, index);
+            return false;
+          }
+        }
+        opening = next;
+        reset_clearances();  // the fingers moved
+      }
+      if (pose.openness >= options_.gripper_open_above) holding = false;
+    }
+    return true;
+  };
+  for (int seg = 0; seg < count; ++seg) {
+    const int index = r.waypoint_chunk_index[seg];
+    const double s_begin = seg == 0 ? 0.0 : r.path.waypoint_s(seg - 1);
+    const double s_end = r.path.waypoint_s(seg);
+    const bool final_segment = seg == count - 1;
+    double s = s_begin;
+    bool first = true;
+    while (true) {
+      const JointVector q = r.path.position(s);
+      const Eigen::Vector3d tcp = (scene_->options().base * robot::forward_kinematics(q).tcp).translation();
+      const bool allow_contact = placing && final_segment && (tcp - last_tcp).norm() <= options_.place_tolerance;
+      if (!(first && seg > 0)) {  // a segment's first state is the previous one's last
+        const StateFailure f = check_state(q, opening, holding, allow_contact);
+        ++states;
+        if (f.failed) {
+          state_failure(f, s, index);
+          return r;
+        }
+      }
+      first = false;
+      if (s >= s_end) break;
+      // The next state: no body point moves more than the margin.
+      double step = s_end - s;
+      double speed = max_point_speed(r.path.derivative_bound(s, s + step), holding);
+      if (speed * step > margin) {
+        step = margin / speed;
+        // Bounds only shrink with the interval: one refinement, kept if it holds.
+        const double speed2 = max_point_speed(r.path.derivative_bound(s, s + step), holding);
+        const double step2 = std::min(s_end - s, margin / std::max(speed2, 1e-12));
+        if (step2 > step && max_point_speed(r.path.derivative_bound(s, s + step2), holding) * step2 <= margin) {
+          step = step2;
+        }
+      }
+      advance_clearances(r.path.derivative_bound(s, s + step), step);
+      // Joint limits over the whole step, not only at its ends.
+      JointVector lo, hi;
+      r.path.position_range(s, s + step, &lo, &hi);
+      for (int j = 0; j < kArmDof; ++j) {
+        if (lo[j] < limits.lower[j] || hi[j] > limits.upper[j]) {
+          StateFailure f;
+          f.reason = Reason::kJointLimit;
+          f.kind = ObstacleKind::kJointLimit;
+          f.obstacle = joint_name(j);
+          state_failure(f, s, index);
+          return r;
+        }
+      }
+      s = std::min(s_end, s + step);
+    }
+    // Arrived: the gripper acts (for this pose and any repeats of it before).
+    const int first_pose = seg == 0 ? 0 : r.waypoint_chunk_index[seg - 1] + 1;
+    const int last_pose = final_segment ? static_cast<int>(chunk.size()) - 1 : index;
+    if (!gripper_actions(first_pose, last_pose, r.path.position(s_end), s_end, index)) return r;
+  }
+  v.states_checked = states;
+  return r;
+}
+
+}  // namespace i2a::safety

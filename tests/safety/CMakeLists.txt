@@ -1,0 +1,18 @@
+# Tests of the collision check (safety/): IK, scene, every verdict reason,
+# the thin obstacle between two samples, held objects, placing, a real
+# RLBench scene (skips when ../shared is absent), the zero-allocation check.
+find_package(OpenCV REQUIRED COMPONENTS core imgcodecs)
+i2a_add_gtest(safety_check_test
+  SOURCES inverse_kinematics_test.cpp scene_test.cpp chunk_check_test.cpp held_object_test.cpp
+          chunk_io_test.cpp rlbench_scene_test.cpp
+  LIBS i2a_safety opencv_core opencv_imgcodecs)
+
+# `i2a check` end to end (exit codes, JSON, one stderr line); inputs are
+# written by make_check_inputs into a temporary directory.
+add_executable(make_check_inputs make_check_inputs.cpp)
+target_link_libraries(make_check_inputs PRIVATE i2a_safety i2a_common i2a_warnings)
+target_include_directories(make_check_inputs PRIVATE ${PROJECT_SOURCE_DIR})
+if(TARGET i2a)
+  add_test(NAME cli.check COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/check_cli_test.sh $<TARGET_FILE:i2a>
+                                       $<TARGET_FILE:make_check_inputs>)
+endif()
