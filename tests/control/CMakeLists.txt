@@ -10,3 +10,8 @@ i2a_add_gtest(control_realtime_tick_test
 i2a_add_gtest(control_handoff_test
   SOURCES handoff_test.cpp
   LIBS i2a_control i2a_target_sim)
+# Runs the i2a binary (a 1 s smoke run of the benchmark, not a measurement).
+i2a_add_gtest(control_rt_bench_cli_test
+  SOURCES rt_bench_cli_test.cpp
+  LIBS)
+add_dependencies(control_rt_bench_cli_test i2a)

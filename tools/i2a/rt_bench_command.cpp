@@ -11,9 +11,10 @@
 // stress-ng (Debian) loads both cores. Reports, for the loop and for
 // cyclictest: wake-up latency p50 / p99 / p99.9 / max, overruns (wake-ups
 // a whole period late), the longest stall, and for the loop the limit
-// violations (commands the simulator refused plus commands the rate
-// limiter had to change) and the stalls the real FCI would not ride out
-// (20 or more missed ticks). A benchmark, not a test.
+// violations (commands outside the limits: the simulator checks every
+// command and refuses the first), the commands the rate limiter had to
+// bring inside the limits (after stalls), and the stalls the real FCI
+// would not ride out (20 or more missed ticks). A benchmark, not a test.
 #include <sched.h>
 #include <signal.h>
 #include <sys/wait.h>
@@ -326,7 +327,12 @@ int rt_bench_main(int argc, char** argv) {
 
   const control::LoopCounters& counters = loop->counters();
   const bool refused = error != targets::TargetError::kNone;
-  const long long violations = (refused ? 1 : 0) + counters.limit_interventions.load();
+  // A violation is a command outside the limits reaching the robot: the
+  // simulator checks every one and refuses the first (the run ends there).
+  // The guard's changes (after a stall, the command is brought back inside
+  // the limits) are counted apart: they keep violations from happening.
+  const long long violations = refused && error != targets::TargetError::kCommunicationConstraintsViolation ? 1 : 0;
+  const long long rate_limited = counters.limit_interventions.load();
   const Summary loop_summary = summarize(pacer.latency(), pacer.overruns(), static_cast<double>(pacer.longest_stall_ns()) / 1e6);
   control::LatencyHistogram cyclic_histogram;
   std::string cyclic_problem;
@@ -370,9 +376,8 @@ int rt_bench_main(int argc, char** argv) {
               static_cast<long long>(counters.chunks_switched.load()), static_cast<long long>(counters.chunks_stale.load()),
               static_cast<long long>(counters.chunks_mismatched.load()), planner_errors,
               first_planner_error.empty() ? "" : ": ", first_planner_error.c_str());
-  std::printf("  limit violations %lld (simulator: %s, rate limiter changes: %lld)\n", violations,
-              refused ? targets::target_error_name(error) : "none",
-              static_cast<long long>(counters.limit_interventions.load()));
+  std::printf("  limit violations %lld (simulator: %s); commands the rate limiter brought inside the limits %lld\n",
+              violations, refused ? targets::target_error_name(error) : "none", rate_limited);
   if (sink == 12345.678) std::printf(" ");  // keeps the load from being optimised away
 
   if (!options.json.empty()) {
@@ -388,11 +393,13 @@ int rt_bench_main(int argc, char** argv) {
                  rt_report.pinned ? "true" : "false", loop_cpu);
     std::fprintf(f,
                  "  \"loop\": %s, \"ticks\": %lld, \"missed_ticks\": %lld, \"fci_would_stop\": %lld, "
-                 "\"chunks_switched\": %lld, \"chunks_stale\": %lld, \"simulator_error\": \"%s\"},\n",
+                 "\"chunks_switched\": %lld, \"chunks_stale\": %lld, \"rate_limited_ticks\": %lld, "
+                 "\"simulator_error\": \"%s\"},\n",
                  json_entry(loop_summary, std::to_string(violations)).c_str(),
                  static_cast<long long>(counters.ticks.load()), static_cast<long long>(counters.missed_ticks.load()),
                  static_cast<long long>(fci_stops.load()), static_cast<long long>(counters.chunks_switched.load()),
-                 static_cast<long long>(counters.chunks_stale.load()), refused ? targets::target_error_name(error) : "none");
+                 static_cast<long long>(counters.chunks_stale.load()), rate_limited,
+                 refused ? targets::target_error_name(error) : "none");
     if (have_cyclic) {
       std::fprintf(f, "  \"cyclictest\": %s}\n}\n", json_entry(cyclic_summary, "null").c_str());
     } else {
