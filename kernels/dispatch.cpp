@@ -13,13 +13,9 @@ namespace {
 KernelTable g_table;
 bool g_initialised = false;
 
-bool cpu_has_fma() {
-#if defined(__x86_64__) || defined(__i386__)
-  return __builtin_cpu_supports("fma");
-#else
-  return false;
+#if defined(I2A_HAVE_FMA3_KERNELS)
+bool cpu_has_fma() { return __builtin_cpu_supports("fma"); }
 #endif
-}
 
 void fill_scalar(KernelTable* t) {
   t->isa = Isa::kScalar;
