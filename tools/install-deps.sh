@@ -21,6 +21,8 @@ packages=(
   libsocketcan-dev qemu-system-x86 busybox-static
   # i2a rt-bench: cyclictest (rt-tests) next to the loop, stress-ng for --load
   rt-tests stress-ng
+  # NEON kernels: aarch64 cross compiler, and qemu-user to run their tests
+  g++-aarch64-linux-gnu qemu-user
 )
 
 # Debian's kernel for the CAN VM test, unpacked into a cache (not installed).

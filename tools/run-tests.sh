@@ -2,7 +2,8 @@
 # The test command: installs what the tests need, then
 #   1. Release build (warnings as errors) and the whole ctest suite; then,
 #      alone so its timing is not disturbed, the CAN VM test (label vm);
-#   2. ASan + UBSan build and the whole suite again;
+#   2. the kernel tests cross-built for aarch64 (NEON) under qemu-aarch64;
+#      ASan + UBSan build and the whole suite again;
 #   3. ThreadSanitizer build of the threaded code (worker pool handoff,
 #      1 vs 2 thread determinism of the engine and of the goal stage);
 #   4. libFuzzer (clang) on every parser for I2A_FUZZ_SECONDS each (default 30).
@@ -20,6 +21,12 @@ bash tools/build.sh Release >/dev/null
 echo "== CAN target on a real kernel CAN stack (Debian's kernel under qemu, vcan0)"
 (cd build/release && ctest -V --timeout 400 -L vm)
 [ "${I2A_QUICK:-0}" = 1 ] && exit 0
+
+echo "== aarch64 (NEON) kernel tests, cross-built, under qemu-aarch64"
+cmake -S tests/kernels/cross -B build/aarch64 -DCMAKE_TOOLCHAIN_FILE="$PWD/cmake/aarch64-linux-gnu.cmake" \
+  -DCMAKE_BUILD_TYPE=Release -DI2A_WERROR=ON >/dev/null
+cmake --build build/aarch64 -j"$jobs" >/dev/null
+qemu-aarch64 -L /usr/aarch64-linux-gnu build/aarch64/kernels_test --gtest_brief=1
 
 echo "== ASan + UBSan build and tests"
 bash tools/build.sh Sanitize -DI2A_BUILD_BENCH=OFF >/dev/null
