@@ -25,8 +25,12 @@
 //
 // Not used: fcl::continuousCollide (its conservative advancement does not
 // support octrees and reports no collision; its naive mode checks ten
-// samples). check() allocates nothing after construction except the JointPath
-// it returns by value (fixed capacity) and messages of rejected input.
+// samples). Octree queries: an element whose clearance (a lower bound from
+// the octree's leaves near it, spent by the motion bound of every step) is
+// positive is free without a query; otherwise FCL decides exactly.
+// The check runs beside inference, not in the 1 kHz loop: it does not
+// allocate its own memory after create() (the JointPath is fixed capacity),
+// but FCL's queries and octomap's iterators allocate internally.
 #pragma once
 
 #include <array>

@@ -7,12 +7,14 @@
 // - the held object, if any, as points in the hand frame (it moves with the
 //   hand; it is checked against the scene and is not an obstacle itself).
 //
-// Robot points: inside any of the arm's volumes at the start state, grown by
-// `robot_filter_margin`. Held object: either given (a cloud in the scene
-// frame, e.g. the goal stage's action-object mask) or found from the points
-// between the closed fingers, grown through neighbouring points (within
-// `held_link_distance`, above the table, at most `held_search_radius` from the
-// TCP). Build allocates; the check that uses the scene does not.
+// Order: table points (below table_z + table_band) first; then the held
+// object, either given (a cloud in the scene frame, e.g. the goal stage's
+// action-object mask; scene points within a voxel of it are its points) or
+// found from the points between the closed fingers, grown through
+// neighbouring points (within `held_link_distance`, outside the arm's own
+// volumes, at most `held_search_radius` from the TCP); then robot points:
+// inside any of the arm's volumes at q0 grown by `robot_filter_margin`.
+// Build allocates.
 #pragma once
 
 #include <cstddef>
