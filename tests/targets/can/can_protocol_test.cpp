@@ -63,6 +63,13 @@ TEST(CanMitProtocol, HandComputedCommands) {
   // kd 1 -> 819 = 0x333; tau -5 -> floor(49 * 4095 / 108) = 1857 = 0x741.
   ASSERT_TRUE(encode_mit_command(model("DM8009"), MitCommand{1.0, 2.0, 50.0, 1.0, -5.0}, &p));
   EXPECT_EQ(hex(p), "8A 3C 85 A1 99 33 37 41");
+  // Published DM4310 MIT examples (pure damping, stronger damping, velocity damping).
+  ASSERT_TRUE(encode_mit_command(model("DM4310"), MitCommand{0, 0, 0, 1.0, 0}, &p));
+  EXPECT_EQ(hex(p), "7F FF 7F F0 00 33 37 FF");
+  ASSERT_TRUE(encode_mit_command(model("DM4310"), MitCommand{0, 0, 0, 2.0, 0}, &p));
+  EXPECT_EQ(hex(p), "7F FF 7F F0 00 66 67 FF");
+  ASSERT_TRUE(encode_mit_command(model("DM4310"), MitCommand{0, 1.0, 0, 1.0, 0}, &p));
+  EXPECT_EQ(hex(p), "7F FF 84 30 00 33 37 FF");
   // AK80-9 (12.5, 50, 18), same packing: dq 0 -> 2047, tau 0 -> 2047.
   ASSERT_TRUE(encode_mit_command(model("AK80-9"), MitCommand{0, 0, 0, 0, 0}, &p));
   EXPECT_EQ(hex(p), "7F FF 7F F0 00 00 07 FF");
