@@ -285,31 +285,35 @@ void CanArm::safe_stop() {
   if (stopped_) return;
   stopped_ = true;
   // Zero velocity first so a moving joint brakes on its damping, then disable.
+  // Each as one batch; best effort: the stop goes on whatever one send does.
+  std::array<BusFrame, kMaxCanMotors> frames;
   for (size_t i = 0; i < motor_count_; ++i) {
     const MotorConfig& m = motor_config(i);
-    MitCommand stop{(last_.motors[i].q - m.offset_rad) * m.direction, 0.0, 0.0, config_.bus.stop_kd, 0.0};
+    const MitCommand stop{(last_.motors[i].q - m.offset_rad) * m.direction, 0.0, 0.0, config_.bus.stop_kd, 0.0};
     MitPayload payload;
     encode_mit_command(*m.model, stop, &payload);
-    BusFrame f;
+    BusFrame& f = frames[i];
     f.fd = config_.bus.fd;
     f.frame.can_id = m.send_id;
     f.frame.len = kMitPayloadBytes;
     if (f.fd) f.frame.flags = CANFD_BRS;
     std::memcpy(f.frame.data, payload.data(), payload.size());
-    (void)transport_->send(f);  // best effort: the stop goes on whatever one motor's send does
   }
+  send_all_best_effort(frames.data());
   drain_replies(monotonic_ns() + config_.bus.reply_timeout_ns);
-  for (size_t i = 0; i < motor_count_; ++i) {
-    BusFrame f;
-    f.fd = config_.bus.fd;
-    f.frame.can_id = motor_config(i).send_id;
-    f.frame.len = kMitPayloadBytes;
-    if (f.fd) f.frame.flags = CANFD_BRS;
-    const MitPayload payload = encode_special(SpecialCommand::kDisable);
-    std::memcpy(f.frame.data, payload.data(), payload.size());
-    (void)transport_->send(f);
+  const MitPayload disable = encode_special(SpecialCommand::kDisable);
+  for (size_t i = 0; i < motor_count_; ++i) std::memcpy(frames[i].frame.data, disable.data(), disable.size());
+  send_all_best_effort(frames.data());
+  drain_replies(monotonic_ns() + config_.bus.reply_timeout_ns);
+}
+
+void CanArm::send_all_best_effort(const BusFrame* frames) {
+  // A frame that fails is skipped, not retried: the others must still go out.
+  for (size_t first = 0; first < motor_count_;) {
+    size_t sent = 0;
+    if (transport_->send_batch(frames + first, motor_count_ - first, &sent) == TxOutcome::kSent) return;
+    first += sent + 1;
   }
-  drain_replies(monotonic_ns() + config_.bus.reply_timeout_ns);
 }
 
 }  // namespace i2a::can

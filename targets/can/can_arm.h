@@ -82,6 +82,7 @@ class CanArm {
   void raise(BusFaultKind kind, int motor, uint32_t can_id, const char* format, ...)
       __attribute__((format(printf, 5, 6)));
   void drain_replies(int64_t deadline_ns);
+  void send_all_best_effort(const BusFrame* frames);  // motor_count_ frames
 
   ArmConfig config_;
   CanTransport* transport_;
