@@ -124,6 +124,36 @@ TEST_F(InferCli, NoiseDirectoryReplaysTheSeededStream) {
   EXPECT_EQ(read_file(dir_ + "/seeded/output_trajectory.npy"), read_file(dir_ + "/replayed/output_trajectory.npy"));
 }
 
+// --decisions replays fps_indices: the dump's own picks change no byte of
+// the output; a wrong dtype or an index out of range exits 1 naming it.
+TEST_F(InferCli, DecisionsDirectoryReplaysFpsIndices) {
+  const std::string own = dir_ + "/own";
+  auto a = run_cli("infer --policy '" + policy_ + "' --inputs '" + inputs_dir_ + "' --out '" + own + "' --seed 2 --dump", dir_);
+  ASSERT_EQ(a.code, 0) << a.err;
+  auto b = run_cli("infer --policy '" + policy_ + "' --inputs '" + inputs_dir_ + "' --out '" + dir_ +
+                       "/replayed_fps' --seed 2 --decisions '" + own + "'",
+                   dir_);
+  ASSERT_EQ(b.code, 0) << b.err;
+  EXPECT_EQ(read_file(own + "/output_trajectory.npy"), read_file(dir_ + "/replayed_fps/output_trajectory.npy"));
+  auto idx = read_npy(own + "/fps_indices.npy");
+  ASSERT_TRUE(idx.is_ok());
+  const std::string bad = dir_ + "/bad_decisions";
+  fs::create_directories(bad);
+  std::vector<float> as_float(idx.value().shape[0] * idx.value().shape[1], 0.0f);
+  ASSERT_TRUE(write_npy(bad + "/fps_indices.npy", NpyDtype::kF32, idx.value().shape, as_float.data()).is_ok());
+  auto c = run_cli("infer --policy '" + policy_ + "' --inputs '" + inputs_dir_ + "' --out '" + dir_ + "/bad1' --decisions '" + bad + "'", dir_);
+  EXPECT_EQ(c.code, 1);
+  EXPECT_NE(c.err.find("fps_indices.npy"), std::string::npos) << c.err;
+  EXPECT_NE(c.err.find("int64"), std::string::npos) << c.err;
+  std::vector<int64_t> out_of_range(as_float.size(), 0);
+  out_of_range[1] = 99999;
+  ASSERT_TRUE(write_npy(bad + "/fps_indices.npy", NpyDtype::kI64, idx.value().shape, out_of_range.data()).is_ok());
+  auto d = run_cli("infer --policy '" + policy_ + "' --inputs '" + inputs_dir_ + "' --out '" + dir_ + "/bad2' --decisions '" + bad + "'", dir_);
+  EXPECT_EQ(d.code, 1);
+  EXPECT_NE(d.err.find("fps_indices"), std::string::npos) << d.err;
+  EXPECT_FALSE(fs::exists(dir_ + "/bad2/output_trajectory.npy"));
+}
+
 TEST_F(InferCli, BadInputExitsNonZeroNamingFileAndProblem) {
   struct Case {
     const char* name;
