@@ -184,10 +184,16 @@ TEST(EngineGolden, OfficialSmallSet) {
                           "' --bounds '" + g + "/gripper_loc_bounds.npy' --bounds-buffer 0 -q"))
       << "exporter/i2a-export failed on the official checkpoint";
   check_golden(g, policy, 2);
-  // The exact (double-accumulating) backbone path stays selectable and tested.
-  check_golden(g, policy, 2, GoldenMode{.exact_backbone = true});
   // The golden numerics with the reference's sampling decisions replayed.
   check_golden(g, policy, 1, GoldenMode{.replay_decisions = true});
+  // The exact (double-accumulating) backbone path stays selectable and
+  // tested. Its scalar convolutions take minutes under ASan at -O1, so the
+  // sanitizer build checks it on the tiny fixtures only (same code path).
+#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
+  std::printf("exact backbone on the official set: skipped in sanitizer builds (covered by the tiny fixtures)\n");
+#else
+  check_golden(g, policy, 2, GoldenMode{.exact_backbone = true});
+#endif
 }
 
 class TinyFixture : public ::testing::TestWithParam<const char*> {};
