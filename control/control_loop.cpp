@@ -150,12 +150,13 @@ targets::JointCommand ControlLoop::on_tick(const targets::RobotState& state, int
 
   take_chunks();
 
-  JointVector q_c = hold_q_, dq_c{};
+  JointVector q_c = hold_q_, dq_c{}, ddq_c{};
   if (mode_ != ControlMode::kHold) {
     const motion::TrajectorySample x =
         active_.trajectory.at(static_cast<double>(tick_ - active_.switch_tick) * motion::kTickSeconds);
     q_c = x.q;
     dq_c = x.dq;
+    ddq_c = x.ddq;
     fire_gripper(x.s);
     if (x.finished && mode_ == ControlMode::kBrake) {
       mode_ = ControlMode::kHold;  // stopped: hold here; new chunks start from rest
@@ -164,14 +165,39 @@ targets::JointCommand ControlLoop::on_tick(const targets::RobotState& state, int
       hold_q_ = x.q;  // at rest at the end: a successor may start from it
     }
   }
+  // Missed ticks: start a correction from the carried-on command.
+  if (elapsed > 1) history_ = motion::extrapolate(history_, elapsed - 1);
+  if (elapsed > 1 && config_.rejoin_ticks > 0) {
+    const double dt = motion::kTickSeconds, T = static_cast<double>(config_.rejoin_ticks) * dt;
+    for (int j = 0; j < kArmDof; ++j) {
+      // This tick's command continuing the carried-on motion.
+      const double v_next = history_.dq[j] + history_.ddq[j] * dt;
+      const double e0 = history_.q[j] + v_next * dt - q_c[j];
+      const double v0 = (v_next - dq_c[j]) * T, a0 = (history_.ddq[j] - ddq_c[j]) * T * T;
+      rejoin_[j] = {e0, v0, 0.5 * a0, -10.0 * e0 - 6.0 * v0 - 1.5 * a0, 15.0 * e0 + 8.0 * v0 + 1.5 * a0,
+                    -6.0 * e0 - 3.0 * v0 - 0.5 * a0};
+    }
+    rejoining_ = true;
+    rejoin_start_ = tick_;
+    counters_.rejoins.fetch_add(1, std::memory_order_relaxed);
+  }
+  if (rejoining_) {
+    const double u = static_cast<double>(tick_ - rejoin_start_) / static_cast<double>(config_.rejoin_ticks);
+    if (u >= 1.0) {
+      rejoining_ = false;
+    } else {
+      for (int j = 0; j < kArmDof; ++j) {
+        const auto& c = rejoin_[j];
+        q_c[j] += c[0] + u * (c[1] + u * (c[2] + u * (c[3] + u * (c[4] + u * c[5]))));
+      }
+    }
+  }
   if (!all_finite(q_c)) {
     counters_.non_finite_commands.fetch_add(1, std::memory_order_relaxed);
     q_c = history_.q;
     start_brake();
   }
-  // Over missed ticks the controller carried the last command on; the
-  // guard checks this command against that, one tick later.
-  if (elapsed > 1) history_ = motion::extrapolate(history_, elapsed - 1);
+  // The guard checks this command against the carried-on one, one tick later.
   const JointVector limited = elapsed > 0 ? motion::limit_rate(config_.model, q_c, history_) : q_c;
   uint8_t was_limited = 0;
   for (int j = 0; j < kArmDof; ++j) {

@@ -12,6 +12,11 @@
 //      starts from the trajectory being followed (chunk.h); drop a chunk
 //      whose tick has passed (stale) or whose base is not what runs;
 //   4. command q(s(t)) of the active trajectory (the hold pose at rest);
+//      after missed ticks (the controller carried the last command on with
+//      constant acceleration) add a correction that starts where that
+//      carried-on command is, in position, velocity and acceleration, and
+//      fades to zero over rejoin_ticks (a quintic), so the arm rejoins the
+//      checked path without a step;
 //      refuse a non-finite command (hold the last one and brake); pass it
 //      through libfranka's rate limiter (motion/rate_limit.h), counting
 //      any change as a limit intervention;
@@ -39,6 +44,7 @@ enum class ControlMode : uint8_t { kHold = 0, kFollow = 1, kBrake = 2 };
 struct LoopConfig {
   robot::RobotModel model = robot::RobotModel::kPanda;
   int64_t heartbeat_timeout_ticks = 300;  // no heartbeat this long while moving: brake
+  int64_t rejoin_ticks = 150;             // after missed ticks, back on the trajectory within this
 };
 
 // What the loop runs, as the planner (another thread) reads it.
@@ -55,7 +61,7 @@ struct LoopStatus {
 struct LoopCounters {
   std::atomic<int64_t> ticks{0}, missed_ticks{0}, overruns{0}, longest_stall_ticks{0};
   std::atomic<int64_t> chunks_switched{0}, chunks_stale{0}, chunks_mismatched{0};
-  std::atomic<int64_t> limit_interventions{0}, non_finite_commands{0}, brakes{0}, gripper_actions{0};
+  std::atomic<int64_t> limit_interventions{0}, non_finite_commands{0}, brakes{0}, gripper_actions{0}, rejoins{0};
   std::atomic<uint64_t> last_consumed_id{0};
 };
 
@@ -106,6 +112,11 @@ class ControlLoop final : public targets::TickHandler {
   int next_gripper_ = 0;
   robot::JointVector hold_q_{};
   motion::CommandHistory history_;
+  // Rejoining the trajectory after missed ticks: the correction's quintic
+  // coefficients per joint (in u = ticks since / rejoin_ticks).
+  bool rejoining_ = false;
+  int64_t rejoin_start_ = 0;
+  std::array<std::array<double, 6>, robot::kArmDof> rejoin_{};
   uint64_t seen_heartbeat_ = 0;
   int64_t heartbeat_tick_ = 0;
   TickLog log_;

@@ -165,6 +165,49 @@ TEST(ControlLoop, TrajectoryChunksSwitchWithoutAStepEvenWhenStale) {
   }
 }
 
+// Missed ticks mid-motion (2 to 19 in a row, as this VM's stalls): the
+// controller carries the last command on with constant acceleration; the
+// loop starts from there and rejoins the trajectory over 150 ms. The
+// simulator checks every command against the carried-on state; the guard
+// never has to step in.
+TEST(ControlLoop, MissedTicksMidMotionAreRiddenOutWithoutALimitViolation) {
+  class GapPacer final : public targets::TickPacer {
+   public:
+    int calls = 0;
+    int wait_next_tick() noexcept override {
+      switch (++calls) {
+        case 700: return 3;
+        case 1500: return 6;
+        case 2300: return 13;
+        case 3100: return 20;
+        default: return 1;
+      }
+    }
+  };
+  for (RobotModel model : {RobotModel::kPanda, RobotModel::kFr3}) {
+    SCOPED_TRACE(robot::robot_model_name(model));
+    GapPacer pacer;
+    targets::SimConfig sim_config;
+    sim_config.model = model;
+    sim_config.initial_q = PolicyScript::reference(0.0);
+    sim_config.pacer = &pacer;
+    targets::SimTarget sim(sim_config);
+    ControlLoop loop(LoopConfig{model});
+    PolicyScript policy;
+    policy.period = 50;  // the script only sees ticks that happen
+    ScriptedLoop* driver = nullptr;
+    targets::TargetError error;
+    run_policy(model, policy, 4500, &driver, &loop, &sim, &error);
+    std::unique_ptr<ScriptedLoop> owned(driver);
+    ASSERT_EQ(error, targets::TargetError::kNone) << targets::target_error_name(error) << " joint "
+                                                   << sim.last_motion().joint << " value " << sim.last_motion().value;
+    EXPECT_EQ(loop.counters().missed_ticks.load(), 2 + 5 + 12 + 19);
+    EXPECT_EQ(loop.counters().rejoins.load(), 4);
+    EXPECT_EQ(loop.counters().limit_interventions.load(), 0);
+    EXPECT_GE(loop.counters().chunks_switched.load(), 30);
+  }
+}
+
 TEST(ControlLoop, ASlowFirstInferenceStartsFromRestWithoutAJump) {
   targets::SimConfig sim_config;
   sim_config.initial_q = PolicyScript::reference(0.0);
