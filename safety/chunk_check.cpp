@@ -437,6 +437,7 @@ CheckResult ChunkChecker::check_path(const motion::PathStart& start, double star
         const int steps = static_cast<int>(std::ceil(std::abs(next - opening) / margin));
         for (int k = 1; k <= steps; ++k) {
           const double w = opening + (next - opening) * k / steps;
+          reset_clearances();  // the fingers moved: no clearance carries over
           const StateFailure f = check_state(q, w, false, true);
           ++states;
           if (f.failed) {

@@ -280,3 +280,46 @@ TEST(ChunkCheck, MarginOutOfRangeIsAnError) {
 
 }  // namespace
 }  // namespace i2a::safety
+
+namespace i2a::safety {
+namespace {
+
+using namespace i2a::safety::testing;
+
+// A chunk that replaces a running one starts from a moving state: the blend
+// from the running motion (here: the hand still moving down towards a box)
+// is part of the checked path. The same chunk from rest is free.
+TEST(ChunkCheck, MovingStartBlendIsPartOfTheCheckedPath) {
+  std::vector<Eigen::Vector3d> cloud;
+  add_table(&cloud);
+  add_box(&cloud, Eigen::Vector3d(0.35, 0.0, 0.80), Eigen::Vector3d(0.1, 0.1, 0.1));  // top at 0.85
+  const ChunkPose here = down_pose(0.35, 0.0, 0.89);
+  Eigen::Isometry3d target = Eigen::Isometry3d::Identity();
+  target.linear() = Eigen::Quaterniond(here.quaternion_xyzw[3], here.quaternion_xyzw[0], here.quaternion_xyzw[1],
+                                       here.quaternion_xyzw[2]).toRotationMatrix();
+  target.translation() = here.position;
+  const IkResult ik = solve_ik(robot::RobotModel::kPanda, rlbench_default_base().inverse() * target, robot::kReadyPose);
+  ASSERT_EQ(ik.outcome, IkOutcome::kSolved);
+  const Scene scene = Scene::build(cloud, ik.q, 0.08, test_scene_options()).value();
+  ChunkChecker checker = ChunkChecker::create(scene, CheckOptions{}).value();
+  const std::vector<ChunkPose> up = {down_pose(0.35, 0.0, 1.0), down_pose(0.30, 0.1, 1.05)};
+  EXPECT_TRUE(checker.check(at_rest(ik.q), 0.08, up).verdict.accepted);
+  // Joint velocity (per unit s) that moves the TCP straight down.
+  const robot::Jacobian j = robot::tcp_jacobian(ik.q);
+  Eigen::Matrix<double, 6, 1> down = Eigen::Matrix<double, 6, 1>::Zero();
+  down[2] = -1.0;
+  const Eigen::Matrix<double, 7, 1> dq = j.transpose() * (j * j.transpose()).ldlt().solve(down);
+  motion::PathStart moving = at_rest(ik.q);
+  for (int k = 0; k < robot::kArmDof; ++k) moving.dq_ds[k] = 2.0 * dq[k] / dq.norm();
+  const CheckResult r = checker.check(moving, 0.08, up, 0.5);
+  // The path first dips towards the box, as the running motion would.
+  double lowest = 10.0;
+  for (int i = 0; i <= 200; ++i) lowest = std::min(lowest, scene_tcp(r.path.position(r.path.length() * i / 200)).z());
+  EXPECT_LT(lowest, here.position.z() - 0.01);
+  ASSERT_FALSE(r.verdict.accepted) << "lowest TCP z " << lowest;
+  EXPECT_EQ(r.verdict.reason, Reason::kCollision) << verdict_summary(r.verdict);
+  EXPECT_EQ(r.verdict.chunk_index, 0);
+}
+
+}  // namespace
+}  // namespace i2a::safety
