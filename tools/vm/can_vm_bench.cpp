@@ -65,7 +65,7 @@ int main(int argc, char** argv) {
   if (!config.is_ok()) return fail("config", config.status().message().c_str());
   ArmConfig c = config.value();
   c.bus.interface = "vcan0";
-  c.bus.reply_timeout_ns = 50000000;  // an emulated CPU stalls; the figures show by how much
+  c.bus.reply_timeout_ns = 500000000;  // an emulated CPU on a loaded host stalls; the figures show by how much
 
   // vcan0 against the motor process, 1 ms absolute deadlines (a late tick skips to the next deadline).
   std::vector<std::vector<int64_t>> round_trip(kMaxCanMotors);

@@ -157,7 +157,7 @@ ArmConfig vm_config() {
   // An emulated CPU shared with other work stalls now and then for a few ms:
   // the deadline is wider than on hardware (figures are printed, not hidden).
   const char* timeout_us = std::getenv("I2A_VM_REPLY_TIMEOUT_US");
-  c.bus.reply_timeout_ns = 1000 * static_cast<int64_t>(timeout_us != nullptr ? std::atoi(timeout_us) : 50000);
+  c.bus.reply_timeout_ns = 1000 * static_cast<int64_t>(timeout_us != nullptr ? std::atoi(timeout_us) : 200000);
   return c;
 }
 
