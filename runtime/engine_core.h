@@ -98,6 +98,17 @@ struct Buffers {
   float* mod = nullptr;     // 2F
   float* time = nullptr;    // B x F
   float* silu_t = nullptr;  // F
+  // The position branch's own scratch when the two output branches run one
+  // per core (threads == 2; else unused): as h_* / mod / small_*.
+  float* h2_qin = nullptr;
+  float* h2_q = nullptr;
+  float* h2_kv = nullptr;
+  float* h2_o = nullptr;
+  float* h2_a = nullptr;
+  float* h2_hid = nullptr;
+  float* mod2 = nullptr;
+  float* small_c = nullptr;
+  float* small_d = nullptr;
   float* small_a = nullptr;  // L x F
   float* small_b = nullptr;  // L x F
   float* pos = nullptr;      // B x L x 3 (sampler state)

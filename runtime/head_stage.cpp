@@ -17,16 +17,47 @@ LayerScratch head_scratch(const EngineCore& core) {
 // Self-attention module over `rows` tokens in place; the last layer computes
 // only the first `last_rows` outputs (the only ones read afterwards).
 void self_attention_module(const EngineCore& core, const OpContext& ctx, const AttnModuleW& m, float* x,
-                           int64_t rows, int64_t last_rows, RotaryCodes codes, const LayerScratch& sc) {
+                           int64_t rows, int64_t last_rows, RotaryCodes codes, const LayerScratch& sc, float* mod) {
   const Dims& d = core.d;
   const Buffers& buf = core.buf;
   for (size_t i = 0; i < m.attn.size(); ++i) {
     const int64_t out_rows = i + 1 == m.attn.size() ? last_rows : rows;
-    linear(ctx, m.attn[i].modulation, buf.silu_t, d.F, 1, buf.mod, 2 * d.F);
-    cross_attention_layer(ctx, d.heads, d.F, m.attn[i], x, out_rows, x, rows, buf.mod, codes, codes, nullptr, x, sc);
-    linear(ctx, m.ffw[i].modulation, buf.silu_t, d.F, 1, buf.mod, 2 * d.F);
-    ffw_layer(ctx, d.F, m.ffw[i], x, out_rows, buf.mod, x, sc);
+    linear(ctx, m.attn[i].modulation, buf.silu_t, d.F, 1, mod, 2 * d.F);
+    cross_attention_layer(ctx, d.heads, d.F, m.attn[i], x, out_rows, x, rows, mod, codes, codes, nullptr, x, sc);
+    linear(ctx, m.ffw[i].modulation, buf.silu_t, d.F, 1, mod, 2 * d.F);
+    ffw_layer(ctx, d.F, m.ffw[i], x, out_rows, mod, x, sc);
   }
+}
+
+// Scratch of one output branch (rotation: the head's; position: its own
+// when the branches run one per core).
+struct BranchScratch {
+  LayerScratch layer;
+  float* mod;
+  float* small_a;
+  float* small_b;
+};
+
+void rotation_branch(const EngineCore& core, const OpContext& ctx, int64_t S, int64_t L, RotaryCodes codes,
+                     const BranchScratch& s, float* eps) {
+  const ModelWeights& w = core.w;
+  const int64_t F = core.d.F;
+  self_attention_module(core, ctx, w.rotation_attn, core.buf.branch, S, L, codes, s.layer, s.mod);
+  linear(ctx, w.rotation_proj, core.buf.branch, F, L, s.small_a, F);
+  linear(ctx, w.rotation_pred0, s.small_a, F, L, s.small_b, F, true);
+  linear(ctx, w.rotation_pred2, s.small_b, F, L, eps + 3, 10);
+}
+
+void position_branch(const EngineCore& core, const OpContext& ctx, int64_t S, int64_t L, RotaryCodes codes,
+                     const BranchScratch& s, float* eps) {
+  const ModelWeights& w = core.w;
+  const int64_t F = core.d.F;
+  self_attention_module(core, ctx, w.position_attn, core.buf.feats, S, L, codes, s.layer, s.mod);
+  linear(ctx, w.position_proj, core.buf.feats, F, L, s.small_a, F);
+  linear(ctx, w.position_pred0, s.small_a, F, L, s.small_b, F, true);
+  linear(ctx, w.position_pred2, s.small_b, F, L, eps, 10);
+  linear(ctx, w.openess_pred0, s.small_a, F, L, s.small_b, F, true);
+  linear(ctx, w.openess_pred2, s.small_b, F, L, eps + 9, 10);
 }
 
 }  // namespace
@@ -79,22 +110,42 @@ void run_head(EngineCore& core, int64_t b, int64_t L, int64_t t) {
   std::memcpy(buf.feats, buf.traj, static_cast<size_t>(L * F) * sizeof(float));
   std::memcpy(buf.feats + L * F, buf.fps_feats + b * d.nfps * F, static_cast<size_t>(d.nfps * F) * sizeof(float));
   const RotaryCodes codes{sa_cos, sa_sin};
-  self_attention_module(core, ctx, w.self_attn, buf.feats, S, S, codes, sc);
+  self_attention_module(core, ctx, w.self_attn, buf.feats, S, S, codes, sc, buf.mod);
 
+  // 7. The two output branches (rotation on a copy: the position branch
+  // consumes feats). With two threads each branch runs whole on one core
+  // (one handoff instead of one per op); every op's arithmetic does not
+  // depend on the thread count, so the bits are the same.
   float* eps = buf.eps + b * L * 10;
-  // 7a. Rotation branch (on a copy; the position branch consumes feats).
   std::memcpy(buf.branch, buf.feats, static_cast<size_t>(S * F) * sizeof(float));
-  self_attention_module(core, ctx, w.rotation_attn, buf.branch, S, L, codes, sc);
-  linear(ctx, w.rotation_proj, buf.branch, F, L, buf.small_a, F);
-  linear(ctx, w.rotation_pred0, buf.small_a, F, L, buf.small_b, F, true);
-  linear(ctx, w.rotation_pred2, buf.small_b, F, L, eps + 3, 10);
-  // 7b. Position branch and openness.
-  self_attention_module(core, ctx, w.position_attn, buf.feats, S, L, codes, sc);
-  linear(ctx, w.position_proj, buf.feats, F, L, buf.small_a, F);
-  linear(ctx, w.position_pred0, buf.small_a, F, L, buf.small_b, F, true);
-  linear(ctx, w.position_pred2, buf.small_b, F, L, eps, 10);
-  linear(ctx, w.openess_pred0, buf.small_a, F, L, buf.small_b, F, true);
-  linear(ctx, w.openess_pred2, buf.small_b, F, L, eps + 9, 10);
+  const BranchScratch shared{sc, buf.mod, buf.small_a, buf.small_b};
+  if (core.pool != nullptr && core.pool->threads() == 2) {
+    OpContext single = ctx;
+    single.pool = nullptr;
+    LayerScratch pos_layer{buf.h2_qin, buf.h2_q, buf.h2_kv, buf.h2_o, buf.h2_a, buf.h2_hid, {}};
+    LayerScratch rot_layer = sc;
+    for (int i = 0; i < 2; ++i) {  // single-threaded attention uses slot 0: give each branch its own
+      rot_layer.attn.kt[i] = buf.attn_kt[0];
+      rot_layer.attn.vpad[i] = buf.attn_vpad[0];
+      rot_layer.attn.scores[i] = buf.attn_scores[0];
+      pos_layer.attn.kt[i] = buf.attn_kt[1];
+      pos_layer.attn.vpad[i] = buf.attn_vpad[1];
+      pos_layer.attn.scores[i] = buf.attn_scores[1];
+    }
+    const BranchScratch rot1{rot_layer, buf.mod, buf.small_a, buf.small_b};
+    const BranchScratch pos1{pos_layer, buf.mod2, buf.small_c, buf.small_d};
+    auto task = [&](int part, int) {
+      if (part == 0) {
+        rotation_branch(core, single, S, L, codes, rot1, eps);
+      } else {
+        position_branch(core, single, S, L, codes, pos1, eps);
+      }
+    };
+    core.pool->run(task);
+  } else {
+    rotation_branch(core, ctx, S, L, codes, shared, eps);
+    position_branch(core, ctx, S, L, codes, shared, eps);
+  }
 }
 
 }  // namespace i2a::runtime

@@ -189,6 +189,17 @@ Status Engine::prepare(const EngineOptions& options) {
   req(&b.mod, "adaln_mod", 2 * F, 2, 2);
   req(&b.time, "time", B * F, 2, 2);
   req(&b.silu_t, "silu_time", F, 2, 2);
+  if (options.threads == 2) {
+    req(&b.h2_qin, "head2_qin", S * F, 2, 2);
+    req(&b.h2_q, "head2_q", S * F, 2, 2);
+    req(&b.h2_kv, "head2_kv", S * 2 * F, 2, 2);
+    req(&b.h2_o, "head2_o", S * F, 2, 2);
+    req(&b.h2_a, "head2_a", S * F, 2, 2);
+    req(&b.h2_hid, "head2_hidden", S * 4 * F, 2, 2);
+    req(&b.mod2, "adaln_mod2", 2 * F, 2, 2);
+    req(&b.small_c, "small_c", L * F, 2, 2);
+    req(&b.small_d, "small_d", L * F, 2, 2);
+  }
   req(&b.small_a, "small_a", L * F, 2, 2);
   req(&b.small_b, "small_b", L * F, 2, 2);
   req(&b.pos, "sample_pos", B * L * 3, 2, 2);
