@@ -8,4 +8,4 @@ add_library(i2a_control STATIC
   monotonic_pacer.cpp
   realtime_setup.cpp)
 target_include_directories(i2a_control PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(i2a_control PUBLIC i2a_motion i2a_target_common i2a_common Threads::Threads PRIVATE i2a_warnings)
+target_link_libraries(i2a_control PUBLIC i2a_motion i2a_robot i2a_target_common i2a_common Threads::Threads PRIVATE i2a_warnings)

@@ -7,6 +7,7 @@
 #include <thread>
 
 #include "motion/blend_start.h"
+#include "robot/franka_model.h"
 
 namespace i2a::control {
 
@@ -73,6 +74,17 @@ Status ChunkPlanner::build(const motion::TrajectorySample& start, uint64_t based
   I2A_RETURN_IF_ERROR(motion::blend_start(start, kept.front(), &timed));
   motion::JointPath path;
   I2A_RETURN_IF_ERROR(path.build(timed.path, kept));
+  // The whole path (not only its waypoints) inside the joint range.
+  JointVector lower, upper;
+  path.position_range(0.0, path.length(), &lower, &upper);
+  const robot::JointLimits& range = robot::joint_limits(config_.model);
+  for (int j = 0; j < kArmDof; ++j) {
+    if (lower[j] < range.lower[j] || upper[j] > range.upper[j]) {
+      return Status::error("chunk: joint " + std::to_string(j + 1) + " would leave its range [" +
+                           std::to_string(range.lower[j]) + ", " + std::to_string(range.upper[j]) + "] (path spans [" +
+                           std::to_string(lower[j]) + ", " + std::to_string(upper[j]) + "])");
+    }
+  }
   if (verifier_ != nullptr) I2A_RETURN_IF_ERROR(verifier_->verify(path).with_context("collision check: "));
   I2A_RETURN_IF_ERROR(out->trajectory.plan(path, config_.model, timed.v0, timed.a0, config_.limit_scale));
   out->based_on = based_on;

@@ -454,7 +454,7 @@ TEST(ChunkPlanner, RejectsBadPredictionsWithANamedError) {
   EXPECT_NE(planner.submit(std::span<const JointVector>(&q, 1), 0, q, &r).message().find("not started"), std::string::npos);
   // Started: a NaN waypoint is named.
   targets::SimTarget sim(targets::SimConfig{});
-  std::string nan_error, gripper_error;
+  std::string nan_error, gripper_error, range_error;
   ScriptedLoop driver(loop, [&](int64_t tick, const targets::RobotState& s) {
     if (tick != 3) return;
     std::vector<JointVector> bad = {offset(q, 0.1), offset(q, 0.2)};
@@ -462,10 +462,14 @@ TEST(ChunkPlanner, RejectsBadPredictionsWithANamedError) {
     nan_error = planner.submit(bad, tick, s.q, &r).message();
     const std::vector<std::pair<int, targets::GripperCommand>> g = {{5, targets::GripperCommand{}}};
     gripper_error = planner.submit(bad, tick, s.q, &r, g).message();
+    JointVector out_of_range = q;
+    out_of_range[3] = robot::joint_limits(RobotModel::kPanda).upper[3] + 0.05;
+    range_error = planner.submit(std::span<const JointVector>(&out_of_range, 1), tick, s.q, &r).message();
   }, 10);
   ASSERT_EQ(sim.run(driver), targets::TargetError::kNone);
   EXPECT_NE(nan_error.find("waypoint 1 has a non-finite"), std::string::npos) << nan_error;
   EXPECT_NE(gripper_error.find("gripper action at waypoint 5"), std::string::npos) << gripper_error;
+  EXPECT_NE(range_error.find("joint 4 would leave its range"), std::string::npos) << range_error;
 }
 
 TEST(ChunkPlanner, DropsTheWaypointsTheArmHasPassed) {
