@@ -49,17 +49,30 @@ class KeyposeDriver final : public targets::TickHandler {
   bool submitted_ = false;
 };
 
+// The planner checks paths against the Franka's joint ranges (the interface
+// has no per-target limits yet, docs/can.md): OpenArm's joint 4 runs in
+// [0, 2.4] rad, outside the Panda's [-3.07, -0.07], so these tests count it
+// the other way round (direction +1 on the motor whose config says -1: the
+// same motor angles, joint 4 in [-2.4, -0.1]).
+ArmConfig franka_compatible(ArmConfig c) {
+  MotorConfig& m = c.joints[3].motor;
+  m.direction = 1;
+  m.min_rad = -2.4;
+  m.max_rad = -0.1;
+  return c;
+}
+
 JointVector goal_from(const JointVector& q) {
   JointVector g = q;
   g[0] += 0.3;
-  g[1] -= 0.2;
+  g[1] += 0.2;
   g[3] += 0.25;
   g[5] += 0.1;
   return g;
 }
 
 TEST(CanControlLoop, KeyposeReachedThroughTheRobotTarget) {
-  const ArmConfig c = testing::openarm_config();
+  const ArmConfig c = franka_compatible(testing::openarm_config());
   testing::SimBus bus(c);
   CanTargetConfig tc;
   tc.arm = c;
@@ -90,7 +103,7 @@ TEST(CanControlLoop, KeyposeReachedThroughTheRobotTarget) {
 }
 
 TEST(CanControlLoop, BusFaultMidMotionStopsSafely) {
-  ArmConfig c = testing::openarm_config();
+  ArmConfig c = franka_compatible(testing::openarm_config());
   SimFault f;
   f.kind = SimFaultKind::kErrorState;
   f.motor = 2;

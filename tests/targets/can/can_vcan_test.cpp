@@ -294,6 +294,12 @@ class KeyposeOnce final : public targets::TickHandler {
 TEST(CanVcan, ControlLoopThroughTheRobotTarget) {
   SKIP_WITHOUT_SIM();
   ArmConfig c = vm_config();
+  // The planner checks paths against the Franka's joint ranges; OpenArm's
+  // joint 4 ([0, 2.4] rad) is counted the other way round here to fit the
+  // Panda's [-3.07, -0.07] (same motor angles; see can_control_loop_test).
+  c.joints[3].motor.direction = 1;
+  c.joints[3].motor.min_rad = -2.4;
+  c.joints[3].motor.max_rad = -0.1;
   testing::SimMotorsProcess sim("");
   ASSERT_TRUE(sim.ready());
   auto bus = open_bus("vcan0", c.bus.fd, ReceiveFilters::everything());
@@ -317,7 +323,7 @@ TEST(CanVcan, ControlLoopThroughTheRobotTarget) {
   ASSERT_EQ(target.value()->read_once(&s), targets::TargetError::kNone);
   robot::JointVector goal = s.q;
   goal[0] += 0.3;
-  goal[1] -= 0.2;
+  goal[1] += 0.2;
   goal[3] += 0.25;
   goal[5] += 0.1;
   control::ControlLoop loop(control::LoopConfig{target.value()->model()});
