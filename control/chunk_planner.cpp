@@ -102,7 +102,6 @@ Status ChunkPlanner::build(const motion::TrajectorySample& start, uint64_t based
 
 Status ChunkPlanner::submit(std::span<const JointVector> waypoints, int64_t observation_tick, const JointVector& observed_q,
                             SubmitResult* result, std::span<const std::pair<int, targets::GripperCommand>> gripper) {
-  (void)observation_tick;  // the projection, not a delay estimate, finds what was passed
   *result = SubmitResult{};
   if (waypoints.empty()) return Status::error("chunk: no waypoint");
   for (const auto& [index, command] : gripper) {
@@ -158,6 +157,9 @@ Status ChunkPlanner::submit(std::span<const JointVector> waypoints, int64_t obse
   slot->brake_tick = stop_first ? switch_tick : -1;
   I2A_RETURN_IF_ERROR(built);
   slot->id = next_id_++;
+  // Kept for the report; what was passed is found from the state, not from
+  // a delay estimate (a slow first inference would skew one).
+  slot->observation_tick = observation_tick;
 
   history_[history_next_] = *slot;
   history_next_ = (history_next_ + 1) % kHistory;

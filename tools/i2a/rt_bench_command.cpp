@@ -379,6 +379,13 @@ int rt_bench_main(int argc, char** argv) {
   std::printf("  limit violations %lld (simulator: %s); commands the rate limiter brought inside the limits %lld\n",
               violations, refused ? targets::target_error_name(error) : "none", rate_limited);
   if (sink == 12345.678) std::printf(" ");  // keeps the load from being optimised away
+  if (refused) {
+    // The error report: the last ticks before the stop, written after it.
+    const std::string report = (options.json.empty() ? std::string("i2a_rt_bench") : options.json) + ".ticks.csv";
+    const Status written = loop->log().write_csv(report, targets::target_error_name(error));
+    std::printf("  error report (last %d ticks): %s\n", loop->log().size(),
+                written.is_ok() ? report.c_str() : written.message().c_str());
+  }
 
   if (!options.json.empty()) {
     std::FILE* f = std::fopen(options.json.c_str(), "w");
