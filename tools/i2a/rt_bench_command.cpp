@@ -260,11 +260,14 @@ int rt_bench_main(int argc, char** argv) {
    public:
     Handler(control::ControlLoop& l, std::atomic<bool>& d, std::atomic<int64_t>& s) : loop(l), done(d), stops(s) {}
     targets::JointCommand on_tick(const targets::RobotState& state, int elapsed) noexcept override {
+      const int64_t begin = control::MonotonicPacer::now_ns();
       if (elapsed > 20) stops.fetch_add(1, std::memory_order_relaxed);
       targets::JointCommand c = loop.on_tick(state, elapsed);
       if (done.load(std::memory_order_acquire)) loop.request_finish();
+      work.add(control::MonotonicPacer::now_ns() - begin);
       return c;
     }
+    control::LatencyHistogram work;  // the loop's own time per tick (1 us bins)
     control::ControlLoop& loop;
     std::atomic<bool>& done;
     std::atomic<int64_t>& stops;
@@ -369,6 +372,9 @@ int rt_bench_main(int argc, char** argv) {
   } else {
     std::printf("  cyclictest: %s\n", cyclic_problem.c_str());
   }
+  std::printf("  loop work per tick (ControlLoop::on_tick): p50 <= %.0f us, p99 <= %.0f us, max %.1f us\n",
+              handler.work.percentile_us(0.5), handler.work.percentile_us(0.99),
+              static_cast<double>(handler.work.max_ns()) / 1000.0);
   std::printf("  ticks %lld, missed %lld, stalls the FCI would stop on (>= 20 missed) %lld\n",
               static_cast<long long>(counters.ticks.load()), static_cast<long long>(counters.missed_ticks.load()),
               static_cast<long long>(fci_stops.load()));
@@ -401,12 +407,12 @@ int rt_bench_main(int argc, char** argv) {
     std::fprintf(f,
                  "  \"loop\": %s, \"ticks\": %lld, \"missed_ticks\": %lld, \"fci_would_stop\": %lld, "
                  "\"chunks_switched\": %lld, \"chunks_stale\": %lld, \"rate_limited_ticks\": %lld, "
-                 "\"simulator_error\": \"%s\"},\n",
+                 "\"tick_work_p99_us\": %.0f, \"tick_work_max_us\": %.1f, \"simulator_error\": \"%s\"},\n",
                  json_entry(loop_summary, std::to_string(violations)).c_str(),
                  static_cast<long long>(counters.ticks.load()), static_cast<long long>(counters.missed_ticks.load()),
                  static_cast<long long>(fci_stops.load()), static_cast<long long>(counters.chunks_switched.load()),
-                 static_cast<long long>(counters.chunks_stale.load()), rate_limited,
-                 refused ? targets::target_error_name(error) : "none");
+                 static_cast<long long>(counters.chunks_stale.load()), rate_limited, handler.work.percentile_us(0.99),
+                 static_cast<double>(handler.work.max_ns()) / 1000.0, refused ? targets::target_error_name(error) : "none");
     if (have_cyclic) {
       std::fprintf(f, "  \"cyclictest\": %s}\n}\n", json_entry(cyclic_summary, "null").c_str());
     } else {
