@@ -161,8 +161,14 @@ Status ChunkPlanner::submit(std::span<const JointVector> waypoints, int64_t obse
   // a delay estimate (a slow first inference would skew one).
   slot->observation_tick = observation_tick;
 
-  history_[history_next_] = *slot;
-  history_next_ = (history_next_ + 1) % kHistory;
+  // Keep the copy of the chunk the loop runs: replace the oldest other one
+  // (dropped chunks must not push the running one out).
+  int victim = -1;
+  for (int i = 0; i < kHistory; ++i) {
+    if (history_[i].id == status.active_id && status.active_id != 0) continue;
+    if (victim < 0 || history_[i].id < history_[victim].id) victim = i;
+  }
+  history_[victim] = *slot;
   result->id = slot->id;
   result->stop_first = stop_first;
   result->switch_tick = slot->switch_tick;

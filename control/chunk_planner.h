@@ -84,7 +84,6 @@ class ChunkPlanner {
   // Copies of the chunks published lately (the loop runs one of them).
   static constexpr int kHistory = 4;
   std::array<Chunk, kHistory> history_{};
-  int history_next_ = 0;
 };
 
 // Index of the first waypoint not yet passed from `q` along the polyline

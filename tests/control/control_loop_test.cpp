@@ -333,6 +333,48 @@ TEST(ControlLoop, AChunkTheMotionCannotBlendIntoStartsAfterAStop) {
   EXPECT_LT(max_abs_diff(driver->commands.back(), end), 1e-12);
 }
 
+TEST(ControlLoop, ManyDroppedChunksDoNotLoseTheRunningOne) {
+  // Five chunks in a row go stale (missed ticks jump their switch tick);
+  // the planner still knows the running chunk and the sixth blends into it.
+  class JumpOnRequest final : public targets::TickPacer {
+   public:
+    bool jump = false;
+    int wait_next_tick() noexcept override {
+      const bool j = jump;
+      jump = false;
+      return j ? 15 : 1;
+    }
+  } pacer;
+  targets::SimConfig sim_config;
+  sim_config.pacer = &pacer;
+  targets::SimTarget sim(sim_config);
+  ControlLoop loop(LoopConfig{});
+  PlannerConfig planner_config;
+  planner_config.lead_ticks = 10;
+  ChunkPlanner planner(loop, planner_config);
+  const JointVector far = offset(robot::kReadyPose, 1.5, 0.4, 0.5);
+  int submitted = 0;
+  SubmitResult last;
+  ScriptedLoop driver(loop, [&](int64_t tick, const targets::RobotState& s) {
+    loop.heartbeat();
+    if (tick == 5) {
+      ASSERT_TRUE(planner.submit(std::span<const JointVector>(&far, 1), tick, s.q, &last).is_ok());
+    }
+    if (tick >= 200 && loop.chunks().size() == 0 && submitted < 6 && tick % 20 == 0) {
+      const JointVector goal = offset(robot::kReadyPose, 1.5, 0.4, 0.5 + 0.01 * (submitted + 1));
+      const Status st = planner.submit(std::span<const JointVector>(&goal, 1), tick, s.q, &last);
+      ASSERT_TRUE(st.is_ok()) << st.message();
+      if (++submitted < 6) pacer.jump = true;
+    }
+  }, 5000);
+  ASSERT_EQ(sim.run(driver), targets::TargetError::kNone) << targets::target_error_name(sim.last_motion().error);
+  EXPECT_EQ(submitted, 6);
+  EXPECT_EQ(loop.counters().chunks_stale.load(), 5);
+  EXPECT_EQ(loop.counters().chunks_switched.load(), 2);
+  EXPECT_TRUE(last.blended);
+  EXPECT_EQ(loop.counters().limit_interventions.load(), 0);
+}
+
 TEST(ControlLoop, WatchdogBrakesInsideTheLimitsWhenHeartbeatsStop) {
   for (RobotModel model : {RobotModel::kPanda, RobotModel::kFr3}) {
     SCOPED_TRACE(robot::robot_model_name(model));
