@@ -85,7 +85,7 @@ void JerkLimitedProfile::integrate() noexcept {
     x = advance(x, jerk_[i], phase_end_[i] - begin);
     begin = phase_end_[i];
   }
-  end_ = ProfileSample{std::clamp(x.s, 0.0, length_), 0.0, 0.0, 0.0};
+  end_ = ProfileSample{x.s, 0.0, 0.0, 0.0};  // unclamped: plan() and stopping_from() check it
 }
 
 Status JerkLimitedProfile::plan(double length, double v0, double a0, const ProfileLimits& limits) {
@@ -147,18 +147,36 @@ Status JerkLimitedProfile::plan(double length, double v0, double a0, const Profi
   } else {
     vp = limits.velocity;
     if (distance_with_peak(vp) > remaining + 1e-12) {
-      phase_count_ = 0;
-      return Status::error("time parameterisation: the path (" + std::to_string(length) +
-                           ") is too short to slow from " + std::to_string(v1) + " to the path's speed limit " +
-                           std::to_string(limits.velocity) + " and stop");
+      // Too short to settle at V and stop: settle lower. Slowing straight
+      // to rest (vp = 0) is the shortest; between it and V the distance is
+      // continuous in vp, so bisection finds a vp that fits exactly.
+      if (speed_change_distance(v1, 0.0, a_max, j_max) > remaining + 1e-12) {
+        phase_count_ = 0;
+        return Status::error("time parameterisation: the path (" + std::to_string(length) +
+                             ") is too short to slow from " + std::to_string(v1) + " to the path's speed limit " +
+                             std::to_string(limits.velocity) + " and stop");
+      }
+      double lo = 0.0, hi = limits.velocity;  // distance(lo) <= remaining < distance(hi)
+      for (int i = 0; i < 100 && hi - lo > 1e-15 * hi; ++i) {
+        const double mid = 0.5 * (lo + hi);
+        (distance_with_peak(mid) <= remaining ? lo : hi) = mid;
+      }
+      vp = lo;
     }
   }
   add_speed_change(v1, vp);
   settle_phase_ = phase_count_;
-  if (vp > 0.0) add_phase(std::max(0.0, remaining - distance_with_peak(vp)) / vp, 0.0);
+  if (vp > 1e-12) add_phase(std::max(0.0, remaining - distance_with_peak(vp)) / vp, 0.0);
   add_speed_change(vp, 0.0);
   integrate();
-  // The phases end at the length up to rounding; the plan ends exactly there.
+  // The phases end at the length up to rounding; the plan ends exactly
+  // there (anything more than rounding would be a jump: refuse it).
+  if (std::abs(end_.s - length_) > 1e-9 * (1.0 + length_)) {
+    const double reached = end_.s;
+    phase_count_ = 0;
+    return Status::error("time parameterisation: the phases end at s = " + std::to_string(reached) +
+                         ", not at the length " + std::to_string(length_));
+  }
   end_.s = length_;
   return Status::ok();
 }

@@ -80,6 +80,19 @@ TEST(JerkLimitedProfile, StartsFromAMovingStateAndKeepsIt) {
   EXPECT_GT(planned, 200);
 }
 
+TEST(JerkLimitedProfile, AFastStartOnAShortPathSettlesBelowTheSpeedLimit) {
+  // From 2 with V = 0.5: settling at V and stopping needs 2.15, slowing
+  // straight to rest 2.1; a length in between settles lower than V.
+  const ProfileLimits lim{0.5, 1.0, 10.0};
+  JerkLimitedProfile p;
+  const Status st = p.plan(2.12, 2.0, 0.0, lim);
+  ASSERT_TRUE(st.is_ok()) << st.message();
+  EXPECT_DOUBLE_EQ(p.at(p.end_time()).s, 2.12);
+  expect_valid(p, 2.0);
+  EXPECT_LT(p.at(p.end_time() * 0.9).v, 0.5);
+  EXPECT_NE(p.plan(2.05, 2.0, 0.0, lim).message().find("too short"), std::string::npos);
+}
+
 TEST(JerkLimitedProfile, StopsFromAnyPointWithoutOvershoot) {
   SplitMix64 rng(13);
   for (int trial = 0; trial < 100; ++trial) {
