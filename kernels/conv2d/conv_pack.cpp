@@ -30,10 +30,9 @@ void pack_conv_panel(const ConvGemmArgs& g, int64_t k0, int64_t kc, int64_t p0, 
     runs[nruns++] = Run{j, len, oy, ox};
     j += len;
   }
+  // (ci, dy, dx) of k0, then stepped (no divisions per k row).
+  int64_t ci = k0 / kk, dy = (k0 % kk) / geo.kernel, dx = k0 % geo.kernel;
   for (int64_t kidx = k0; kidx < k0 + kc; ++kidx) {
-    const int64_t ci = kidx / kk;
-    const int64_t dy = (kidx % kk) / geo.kernel;
-    const int64_t dx = kidx % geo.kernel;
     const float* plane = g.x + ci * geo.height * geo.width;
     float* out = dst + (kidx - k0) * nr;
     for (int r = 0; r < nruns; ++r) {
@@ -60,6 +59,13 @@ void pack_conv_panel(const ConvGemmArgs& g, int64_t k0, int64_t kc, int64_t p0, 
       for (int64_t t = t_hi; t < run.len; ++t) o[t] = 0.0f;
     }
     for (int64_t j = nv; j < nr; ++j) out[j] = 0.0f;
+    if (++dx == geo.kernel) {
+      dx = 0;
+      if (++dy == geo.kernel) {
+        dy = 0;
+        ++ci;
+      }
+    }
   }
 }
 

@@ -16,7 +16,8 @@ template <int MRmax, int NV>
 struct Avx2Micro {
   static constexpr int kMR = MRmax;
   static constexpr int kNR = 8 * NV;
-  template <int R>
+  // kPackedA: A is a packed tile, element (i, k) at a[k * kMR + i].
+  template <int R, bool kPackedA>
   static void tile(int64_t kc, const float* a, int64_t lda, const float* bp, float* c, int64_t ldc,
                    const float* start, const float* start_m, bool first, bool relu) {
     __m256 acc[R][NV];
@@ -26,7 +27,7 @@ struct Avx2Micro {
       __m256 b[NV];
       for (int j = 0; j < NV; ++j) b[j] = _mm256_loadu_ps(bp + k * kNR + 8 * j);
       for (int i = 0; i < R; ++i) {
-        const __m256 av = _mm256_broadcast_ss(a + i * lda + k);
+        const __m256 av = _mm256_broadcast_ss(kPackedA ? a + k * kMR + i : a + i * lda + k);
         for (int j = 0; j < NV; ++j) acc[i][j] = _mm256_fmadd_ps(av, b[j], acc[i][j]);
       }
     }

@@ -20,7 +20,8 @@ template <int MRmax, int NV>
 struct Avx512Micro {
   static constexpr int kMR = MRmax;
   static constexpr int kNR = 16 * NV;
-  template <int R>
+  // kPackedA: A is a packed tile, element (i, k) at a[k * kMR + i].
+  template <int R, bool kPackedA>
   static void tile(int64_t kc, const float* a, int64_t lda, const float* bp, float* c, int64_t ldc,
                    const float* start, const float* start_m, bool first, bool relu) {
     __m512 acc[R][NV];
@@ -30,7 +31,7 @@ struct Avx512Micro {
       __m512 b[NV];
       for (int j = 0; j < NV; ++j) b[j] = _mm512_loadu_ps(bp + k * kNR + 16 * j);
       for (int i = 0; i < R; ++i) {
-        const __m512 av = _mm512_set1_ps(a[i * lda + k]);
+        const __m512 av = _mm512_set1_ps(kPackedA ? a[k * kMR + i] : a[i * lda + k]);
         for (int j = 0; j < NV; ++j) acc[i][j] = _mm512_fmadd_ps(av, b[j], acc[i][j]);
       }
     }

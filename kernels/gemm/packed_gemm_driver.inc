@@ -2,9 +2,9 @@
 // and included by every ISA's file inside an anonymous namespace, so each
 // instantiation is compiled with that file's flags only.
 //
-// Loop nest: column panel (NR) -> k block (kKBlock = 256, the contract's
-// block, so the micro-kernel's zero-started register accumulator IS the
-// block sum) -> row tile (MR). The first block stores start + acc (start =
+// Loop nest: k block (kKBlock = 256, the contract's block, so the
+// micro-kernel's zero-started register accumulator IS the block sum) -> row
+// tile (MR, A packed into a k-major tile once) -> column panel (NR). The first block stores start + acc (start =
 // bias or 0), later ones C + acc, the last applies ReLU. Partial panels go
 // through a local NR-wide tile; partial row tiles use a smaller MR.
 //
@@ -26,33 +26,34 @@ namespace {
 
 constexpr int64_t kKBlock = 256;
 
-template <class Micro, int... I>
+template <class Micro, bool kPackedA, int... I>
 inline void tile_rows(int rows, std::integer_sequence<int, I...>, int64_t kc, const float* a, int64_t lda,
                       const float* bp, float* c, int64_t ldc, const float* start, const float* start_m, bool first,
                       bool relu) {
-  (void)((rows == I + 1 ? (Micro::template tile<I + 1>(kc, a, lda, bp, c, ldc, start, start_m, first, relu), true)
-                        : false) ||
+  (void)((rows == I + 1
+              ? (Micro::template tile<I + 1, kPackedA>(kc, a, lda, bp, c, ldc, start, start_m, first, relu), true)
+              : false) ||
          ...);
 }
 
 // One row tile over a packed kc x NR panel; nv < NR columns go through a
 // local tile so that nothing outside C's range is read or written.
-template <class Micro>
+template <class Micro, bool kPackedA>
 inline void run_tile(int rows, int64_t nv, int64_t kc, const float* a, int64_t lda, const float* bp, float* c,
                      int64_t ldc, const float* start, const float* start_m, bool first, bool relu) {
   constexpr int MR = Micro::kMR;
   constexpr int NR = Micro::kNR;
   if (nv == NR) {
-    tile_rows<Micro>(rows, std::make_integer_sequence<int, MR>{}, kc, a, lda, bp, c, ldc, start, start_m, first,
-                     relu);
+    tile_rows<Micro, kPackedA>(rows, std::make_integer_sequence<int, MR>{}, kc, a, lda, bp, c, ldc, start, start_m,
+                               first, relu);
     return;
   }
   alignas(64) float c_tmp[MR * NR];
   const size_t bytes = static_cast<size_t>(nv) * sizeof(float);
   if (!first)
     for (int i = 0; i < rows; ++i) std::memcpy(c_tmp + i * NR, c + i * ldc, bytes);
-  tile_rows<Micro>(rows, std::make_integer_sequence<int, MR>{}, kc, a, lda, bp, c_tmp, NR, start, start_m, first,
-                   relu);
+  tile_rows<Micro, kPackedA>(rows, std::make_integer_sequence<int, MR>{}, kc, a, lda, bp, c_tmp, NR, start, start_m,
+                             first, relu);
   for (int i = 0; i < rows; ++i) std::memcpy(c + i * ldc, c_tmp + i * NR, bytes);
 }
 
@@ -70,28 +71,32 @@ void packed_gemm_driver(const i2a::kernels::PackedGemmArgs& g, const i2a::kernel
       }
     return;
   }
+  // k block -> row tile (A packed once: element (i, k) at a_tile[k * MR + i],
+  // so the micro-kernel broadcasts from one pointer) -> column panel.
   alignas(64) float start_tmp[NR];
-  for (int64_t n0 = r.n_begin; n0 < n_end; n0 += NR) {
-    const int64_t nv = std::min<int64_t>(NR, n_end - n0);
-    const float* panel = g.bp + n0 * g.K;
-    const float* start = nullptr;
-    if (g.bias_n != nullptr) {
-      if (nv == NR) {
-        start = g.bias_n + n0;
-      } else {
-        for (int64_t j = 0; j < NR; ++j) start_tmp[j] = j < nv ? g.bias_n[n0 + j] : 0.0f;
-        start = start_tmp;
-      }
-    }
-    for (int64_t k0 = 0; k0 < g.K; k0 += kKBlock) {
-      const int64_t kc = std::min(kKBlock, g.K - k0);
-      const bool first = k0 == 0;
-      const bool relu = g.relu && k0 + kc == g.K;
-      const float* bp = panel + k0 * NR;
-      for (int64_t m0 = r.m_begin; m0 < m_end; m0 += MR) {
-        const int rows = static_cast<int>(std::min<int64_t>(MR, m_end - m0));
-        run_tile<Micro>(rows, nv, kc, g.a + m0 * g.lda + k0, g.lda, bp, g.c + m0 * g.ldc + n0, g.ldc, start, nullptr,
-                        first, relu);
+  alignas(64) float a_tile[MR * kKBlock];
+  for (int64_t k0 = 0; k0 < g.K; k0 += kKBlock) {
+    const int64_t kc = std::min(kKBlock, g.K - k0);
+    const bool first = k0 == 0;
+    const bool relu = g.relu && k0 + kc == g.K;
+    for (int64_t m0 = r.m_begin; m0 < m_end; m0 += MR) {
+      const int rows = static_cast<int>(std::min<int64_t>(MR, m_end - m0));
+      const float* a = g.a + m0 * g.lda + k0;
+      for (int i = 0; i < rows; ++i)
+        for (int64_t k = 0; k < kc; ++k) a_tile[k * MR + i] = a[i * g.lda + k];
+      for (int64_t n0 = r.n_begin; n0 < n_end; n0 += NR) {
+        const int64_t nv = std::min<int64_t>(NR, n_end - n0);
+        const float* start = nullptr;
+        if (g.bias_n != nullptr) {
+          if (nv == NR) {
+            start = g.bias_n + n0;
+          } else {
+            for (int64_t j = 0; j < NR; ++j) start_tmp[j] = j < nv ? g.bias_n[n0 + j] : 0.0f;
+            start = start_tmp;
+          }
+        }
+        run_tile<Micro, true>(rows, nv, kc, a_tile, MR, g.bp + n0 * g.K + k0 * NR, g.c + m0 * g.ldc + n0, g.ldc,
+                              start, nullptr, first, relu);
       }
     }
   }
@@ -116,8 +121,8 @@ void conv_gemm_driver(const i2a::kernels::ConvGemmArgs& g, const i2a::kernels::C
         const int rows = static_cast<int>(std::min<int64_t>(MR, m_end - m0));
         const float* start_m = g.bias != nullptr ? g.bias + m0 : nullptr;
         // Without a bias the rows start from 0 (start = start_m = nullptr).
-        run_tile<Micro>(rows, nv, kc, g.w + m0 * K + k0, K, panel, g.y + m0 * P + p0, P, nullptr, start_m, first,
-                        relu);
+        run_tile<Micro, false>(rows, nv, kc, g.w + m0 * K + k0, K, panel, g.y + m0 * P + p0, P, nullptr, start_m,
+                               first, relu);
       }
     }
   }

@@ -17,7 +17,8 @@ template <int MRmax, int NV>
 struct NeonMicro {
   static constexpr int kMR = MRmax;
   static constexpr int kNR = 4 * NV;
-  template <int R>
+  // kPackedA: A is a packed tile, element (i, k) at a[k * kMR + i].
+  template <int R, bool kPackedA>
   static void tile(int64_t kc, const float* a, int64_t lda, const float* bp, float* c, int64_t ldc,
                    const float* start, const float* start_m, bool first, bool relu) {
     float32x4_t acc[R][NV];
@@ -27,7 +28,7 @@ struct NeonMicro {
       float32x4_t b[NV];
       for (int j = 0; j < NV; ++j) b[j] = vld1q_f32(bp + k * kNR + 4 * j);
       for (int i = 0; i < R; ++i) {
-        const float32x4_t av = vld1q_dup_f32(a + i * lda + k);
+        const float32x4_t av = vld1q_dup_f32(kPackedA ? a + k * kMR + i : a + i * lda + k);
         for (int j = 0; j < NV; ++j) acc[i][j] = vfmaq_f32(acc[i][j], av, b[j]);
       }
     }

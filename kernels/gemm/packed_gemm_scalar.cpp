@@ -14,14 +14,15 @@ template <int MRmax, int NR>
 struct PortableMicro {
   static constexpr int kMR = MRmax;
   static constexpr int kNR = NR;
-  template <int R>
+  // kPackedA: A is a packed tile, element (i, k) at a[k * kMR + i].
+  template <int R, bool kPackedA>
   static void tile(int64_t kc, const float* a, int64_t lda, const float* bp, float* c, int64_t ldc,
                    const float* start, const float* start_m, bool first, bool relu) {
     float acc[R][NR] = {};
     for (int64_t k = 0; k < kc; ++k) {
       const float* b = bp + k * NR;
       for (int i = 0; i < R; ++i) {
-        const float av = a[i * lda + k];
+        const float av = kPackedA ? a[k * kMR + i] : a[i * lda + k];
         for (int j = 0; j < NR; ++j) acc[i][j] = std::fma(av, b[j], acc[i][j]);
       }
     }
