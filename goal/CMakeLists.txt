@@ -14,10 +14,12 @@ add_library(i2a_goal STATIC
   kd_tree.cpp
   nearest_grid.cpp
   radius_grid.cpp
+  density_filter.cpp
   kabsch.cpp
   target_normals.cpp
   trimmed_icp.cpp
   registration.cpp
+  registration_report.cpp
   reconstruction_scale.cpp
   scene_points.cpp
   pixel_components.cpp
@@ -29,6 +31,7 @@ add_library(i2a_goal STATIC
   anchor_pose_estimation.cpp
   colour_split.cpp
   goal_stage.cpp
+  goal_workspace.cpp
   goal_outputs.cpp
   consistency_monitor.cpp
 )

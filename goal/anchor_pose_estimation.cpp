@@ -110,6 +110,7 @@ Result<AnchorPoseEstimate> estimate_anchor_pose(const std::vector<Eigen::Vector3
     for (size_t i = 0; i < part.size(); ++i) scaled[i] = part[i] * scale;
     // Off the real-time path: more thorough than the defaults.
     RegistrationOptions ro = RegistrationOptions::thorough();
+    ro.symmetric = false;  // tuned on the seven tasks; the symmetric search breaks five of them (docs/goal.md)
     if (have_best) {
       const Eigen::Vector3d lands = best_pose.apply(obs_centroid) * (scale / best_pose_scale);
       ro.initial_guesses.push_back(RigidTransform{best_pose.R, lands - best_pose.R * obs_centroid});

@@ -14,6 +14,13 @@ double sigmoid(double x) { return 1.0 / (1.0 + std::exp(-x)); }
 ConsistencyMonitor::ConsistencyMonitor(const RigidTransform& t_obj, const Eigen::Vector3d& centroid, const ConsistencyConfig& config)
     : t_obj_(t_obj), centroid_(centroid), config_(config) {}
 
+void ConsistencyMonitor::set_reference(RegistrationVerdict verdict, const std::vector<std::string>& reasons,
+                                       const std::vector<RigidTransform>& alternatives) {
+  verdict_ = verdict;
+  reasons_ = reasons;
+  alternatives_ = verdict == RegistrationVerdict::kConfident ? std::vector<RigidTransform>{} : alternatives;
+}
+
 RigidTransform ConsistencyMonitor::object_motion(const RigidTransform& grasp, const RigidTransform& now) const {
   const RigidTransform t_act = now * grasp.inverse();
   return to_centroid_convention(t_act, centroid_);
@@ -30,6 +37,15 @@ ChunkConsistency ConsistencyMonitor::check(int chunk, const RigidTransform& gras
   c.exceeds_rotation = c.theta > config_.tau_rotation;
   c.exceeds_translation = c.distance > config_.tau_translation;
   c.disagrees = c.exceeds_rotation && c.exceeds_translation;
+  if (c.exceeds_rotation || c.exceeds_translation) {
+    for (size_t k = 0; k < alternatives_.size(); ++k) {
+      if (rotation_angle_between(c.t_act.R, alternatives_[k].R) <= config_.tau_rotation &&
+          (c.t_act.t - alternatives_[k].t).norm() <= config_.tau_translation) {
+        c.matches_alternative = static_cast<int>(k);
+        break;
+      }
+    }
+  }
   return c;
 }
 
@@ -37,6 +53,8 @@ ConsistencyReport monitor_chunks(const ConsistencyMonitor& monitor, const std::v
                                  const RigidTransform* grasp) {
   ConsistencyReport rep;
   rep.config = monitor.config();
+  rep.t_obj_verdict = monitor.verdict();
+  rep.t_obj_reasons = monitor.reasons();
   RigidTransform a_g;
   size_t first = 0;
   if (grasp != nullptr) {
@@ -74,6 +92,10 @@ std::string ConsistencyReport::to_json() const {
   j.key("tau_translation_m").value(config.tau_translation);
   j.key("k_rotation").value(config.k_rotation);
   j.key("k_translation").value(config.k_translation);
+  j.key("t_obj_verdict").value(verdict_name(t_obj_verdict));
+  j.key("t_obj_reasons").begin_array();
+  for (const std::string& r : t_obj_reasons) j.value(r);
+  j.end_array();
   j.key("grasp_chunk").value(grasp_chunk);
   j.key("disagreeing_chunks").value(disagreeing);
   j.key("chunks").begin_array();
@@ -87,6 +109,7 @@ std::string ConsistencyReport::to_json() const {
     j.key("exceeds_rotation").value(c.exceeds_rotation);
     j.key("exceeds_translation").value(c.exceeds_translation);
     j.key("disagrees").value(c.disagrees);
+    j.key("matches_alternative").value(c.matches_alternative);
     j.end_object();
   }
   j.end_array();

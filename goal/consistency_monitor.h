@@ -28,6 +28,7 @@
 
 #include <Eigen/Core>
 
+#include "goal/registration.h"
 #include "goal/rigid_transform.h"
 
 namespace i2a::goal {
@@ -48,11 +49,20 @@ struct ChunkConsistency {
   bool exceeds_rotation = false;
   bool exceeds_translation = false;
   bool disagrees = false;        // both exceeded
+  // When T_obj is not confident: the first alternative pose (the
+  // registration's, centroid convention) the chunk agrees with (neither
+  // tolerance exceeded), -1 for none. A cup turned about its axis is as
+  // good a goal as the one T_obj chose.
+  int matches_alternative = -1;
   RigidTransform t_act;          // centroid convention
 };
 
 struct ConsistencyReport {
   ConsistencyConfig config;
+  // The verdict on T_obj the chunks are compared with (the goal stage's):
+  // a disagreement with a T_obj that is not confident may be T_obj's.
+  RegistrationVerdict t_obj_verdict = RegistrationVerdict::kConfident;
+  std::vector<std::string> t_obj_reasons;
   int grasp_chunk = -1;          // chunk whose end pose is a_g (-1: given separately)
   std::vector<ChunkConsistency> chunks;
   int disagreeing = 0;
@@ -63,6 +73,11 @@ class ConsistencyMonitor {
  public:
   // t_obj in the centroid convention about `centroid` (world).
   ConsistencyMonitor(const RigidTransform& t_obj, const Eigen::Vector3d& centroid, const ConsistencyConfig& config = {});
+  // T_obj's verdict and, when it is not confident, the alternative poses
+  // (centroid convention about the same centroid) chunks may agree with.
+  void set_reference(RegistrationVerdict verdict, const std::vector<std::string>& reasons, const std::vector<RigidTransform>& alternatives);
+  RegistrationVerdict verdict() const { return verdict_; }
+  const std::vector<std::string>& reasons() const { return reasons_; }
 
   // T_act of a gripper pose relative to the grasp pose, centroid convention.
   RigidTransform object_motion(const RigidTransform& grasp, const RigidTransform& now) const;
@@ -74,6 +89,9 @@ class ConsistencyMonitor {
   RigidTransform t_obj_;
   Eigen::Vector3d centroid_;
   ConsistencyConfig config_;
+  RegistrationVerdict verdict_ = RegistrationVerdict::kConfident;
+  std::vector<std::string> reasons_;
+  std::vector<RigidTransform> alternatives_;
 };
 
 // One gripper pose per waypoint: position (metres, world) and quaternion

@@ -11,6 +11,7 @@
 #include "goal/json_writer.h"
 #include "goal/matrix_text.h"
 #include "goal/ply_io.h"
+#include "goal/registration_report.h"
 
 namespace i2a::goal {
 namespace {
@@ -190,7 +191,16 @@ std::string goal_report_json(const GoalInputs& in, const GoalResult& r, const Go
     j.end_object();
   }
   j.end_object();
-  j.key("doubtful").value(!r.t_obj_warnings.empty());
+  j.key("verdict").value(verdict_name(r.t_obj_verdict));
+  j.key("reasons").begin_array();
+  for (const std::string& w : r.t_obj_reasons) j.value(w);
+  j.end_array();
+  j.key("notes").begin_array();
+  for (const std::string& w : r.t_obj_notes) j.value(w);
+  j.end_array();
+  j.key("registration");
+  write_registration_verdict(j, r.t_obj_registration);
+  j.key("doubtful").value(r.t_obj_verdict == RegistrationVerdict::kDoubtful);
   j.key("warnings").begin_array();
   for (const std::string& w : r.t_obj_warnings) j.value(w);
   j.end_array();

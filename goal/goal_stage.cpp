@@ -40,13 +40,8 @@ using Clock = std::chrono::steady_clock;
 
 double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
 
-// Everything both the full stage and the bare assembly need.
-struct Prepared {
-  ScenePoints scene;
-  std::vector<size_t> anchor_pixels;        // mask and valid depth
-  std::vector<size_t> anchor_clean_pixels;  // eroded, no far plane, largest component
-  PointCloud centred;                       // reconstruction centred on its box centre, unscaled
-};
+// Everything both the full stage and the bare assembly need (in the workspace).
+using Prepared = GoalPrepared;
 
 // The nearest observed anchor depth within `radius` pixels of (u, v), 0 when
 // there is none (the dilated rim of the silhouette).
@@ -128,12 +123,17 @@ Status validate(const GoalInputs& in) {
   return Status::ok();
 }
 
-Result<Prepared> prepare(const GoalInputs& in, const GoalOptions& options, GoalResult* out) {
+// Fills ws->prepared, reusing its buffers.
+Status prepare(const GoalInputs& in, const GoalOptions& options, GoalResult* out, GoalWorkspace* ws) {
   I2A_RETURN_IF_ERROR(validate(in));
-  Result<ScenePoints> scene = make_scene_points(in.rgb_bgr, in.depth, in.intrinsics, in.camera_to_world, in.far_plane);
-  if (!scene.is_ok()) return scene.status();
-  Prepared p;
-  p.scene = std::move(scene.value());
+  Prepared& p = ws->prepared;
+  const size_t pixels = in.depth.total();
+  reserve_advised(&p.scene.cam, pixels, ws);
+  reserve_advised(&p.scene.world, pixels, ws);
+  reserve_advised(&p.scene.rgb, pixels, ws);
+  I2A_RETURN_IF_ERROR(fill_scene_points(in.rgb_bgr, in.depth, in.intrinsics, in.camera_to_world, in.far_plane, &p.scene));
+  p.anchor_pixels.clear();
+  p.anchor_clean_pixels.clear();
   const ScenePoints& s = p.scene;
   for (size_t i = 0; i < s.valid.size(); ++i) {
     if (in.anchor_mask.mask.data[i] && s.valid[i]) p.anchor_pixels.push_back(i);
@@ -175,11 +175,13 @@ Result<Prepared> prepare(const GoalInputs& in, const GoalOptions& options, GoalR
   const Eigen::Vector3d c = box.center();
   for (size_t i = 0; i < in.object_cloud.size(); ++i) p.centred.points[i] = in.object_cloud.points[i] - c;
   out->scale_rule = out->scale;
-  return p;
+  return Status::ok();
 }
 
+// P_G goes straight into out->goal_cloud, the camera-frame points into the
+// workspace: a caller reusing both allocates nothing large.
 Status assemble(const Prepared& p, const PointCloud& model, const GoalInputs& in, const RigidTransform& pose, const cv::Mat& action_mask,
-                const GoalOptions& options, GoalResult* out) {
+                const GoalOptions& options, GoalResult* out, GoalWorkspace* ws) {
   const ScenePoints& s = p.scene;
   cv::Mat removed;
   cv::bitwise_or(in.anchor_mask.mask, action_mask.empty() ? cv::Mat::zeros(in.anchor_mask.mask.size(), CV_8UC1) : action_mask, removed);
@@ -188,12 +190,16 @@ Status assemble(const Prepared& p, const PointCloud& model, const GoalInputs& in
     cv::dilate(removed, removed, cv::getStructuringElement(cv::MORPH_RECT, cv::Size(2 * m + 1, 2 * m + 1)));
   }
   // Camera-frame points (for projection), world points (stored), colours.
-  std::vector<Eigen::Vector3d> cam, world;
-  std::vector<Rgb8> colors;
-  const size_t n_bg_max = s.valid.size();
-  cam.reserve(n_bg_max + model.size());
-  world.reserve(n_bg_max + model.size());
-  colors.reserve(n_bg_max + model.size());
+  std::vector<Eigen::Vector3d>& cam = ws->assembly_cam;
+  std::vector<Eigen::Vector3d>& world = out->goal_cloud.points;
+  std::vector<Rgb8>& colors = out->goal_cloud.colors;
+  cam.clear();
+  world.clear();
+  colors.clear();
+  const size_t n_max = s.valid.size() + model.size();
+  reserve_advised(&cam, n_max, ws);
+  reserve_advised(&world, n_max, ws);
+  reserve_advised(&colors, n_max, ws);
   for (size_t i = 0; i < s.valid.size(); ++i) {
     if (!s.valid[i] || removed.data[i]) continue;
     cam.push_back(s.cam[i]);
@@ -216,26 +222,26 @@ Status assemble(const Prepared& p, const PointCloud& model, const GoalInputs& in
   k.fy *= sy;
   k.cy *= sy;
   out->goal_image = render_point_image(cam, world, colors, k, in.size, in.size, options.depth_test);
-  out->goal_cloud.points = std::move(world);
-  out->goal_cloud.colors = std::move(colors);
   return Status::ok();
 }
 
 }  // namespace
 
 Status assemble_goal(const GoalInputs& in, const RigidTransform& anchor_pose, const cv::Mat& action_mask, const GoalOptions& options,
-                     GoalResult* result) {
-  Result<Prepared> p = prepare(in, options, result);
-  if (!p.is_ok()) return p.status();
-  return assemble(p.value(), scaled_model(p.value().centred, result->scale), in, anchor_pose, action_mask, options, result);
+                     GoalResult* result, GoalWorkspace* workspace) {
+  GoalWorkspace local;
+  GoalWorkspace* ws = workspace != nullptr ? workspace : &local;
+  I2A_RETURN_IF_ERROR(prepare(in, options, result, ws));
+  return assemble(ws->prepared, scaled_model(ws->prepared.centred, result->scale), in, anchor_pose, action_mask, options, result, ws);
 }
 
-Result<GoalResult> run_goal_stage(const GoalInputs& in, const GoalOptions& options) {
+Result<GoalResult> run_goal_stage(const GoalInputs& in, const GoalOptions& options, GoalWorkspace* workspace) {
   const auto t0 = Clock::now();
   GoalResult out;
-  Result<Prepared> prepared = prepare(in, options, &out);
-  if (!prepared.is_ok()) return prepared.status();
-  const Prepared& p = prepared.value();
+  GoalWorkspace local;
+  GoalWorkspace* ws = workspace != nullptr ? workspace : &local;
+  I2A_RETURN_IF_ERROR(prepare(in, options, &out, ws));
+  const Prepared& p = ws->prepared;
   const ScenePoints& s = p.scene;
 
   // The table: where the proposals stand, and what the posed foreground
@@ -352,6 +358,7 @@ Result<GoalResult> run_goal_stage(const GoalInputs& in, const GoalOptions& optio
 
   // Once per episode, before execution: more thorough than the defaults.
   RegistrationOptions ro = RegistrationOptions::thorough();
+  ro.symmetric = false;  // tuned on the seven tasks; the symmetric search breaks five of them (docs/goal.md)
   ro.inlier_distance = options.object_inlier;
   ro.threads = options.threads;
   const auto world_points = [&s](const std::vector<size_t>& pixels) {
@@ -457,7 +464,7 @@ Result<GoalResult> run_goal_stage(const GoalInputs& in, const GoalOptions& optio
   // handle from its twin turned end over end, when the imagined goal hides
   // the blade in the block; the blade sticking out into free space can.
   const auto ta = Clock::now();
-  I2A_RETURN_IF_ERROR(assemble(p, model, in, out.anchor_pose, out.action_mask, options, &out));
+  I2A_RETURN_IF_ERROR(assemble(p, model, in, out.anchor_pose, out.action_mask, options, &out, ws));
   out.seconds_assembly = seconds_since(ta);
   const auto violation = [&](const RigidTransform& motion) {
     return free_space_violation(action_points, motion, out.goal_image, in, options.free_space_margin);
@@ -504,6 +511,38 @@ Result<GoalResult> run_goal_stage(const GoalInputs& in, const GoalOptions& optio
     std::snprintf(buf, sizeof buf, "%.0f %% of the moved action object shows in front of the goal view (above %.0f %%)",
                   100.0 * out.t_obj_free_space_violation, 100.0 * options.doubtful_free_space);
     out.t_obj_warnings.emplace_back(buf);
+  }
+  // An ambiguity the goal view settles is no longer one: when every
+  // alternative the registration ranks comparably shows the moved object
+  // in front of the goal view clearly more often than T_obj does, the goal
+  // view has chosen, and the verdict is the registration's without it.
+  RegistrationOptions judged = ro;
+  if (t_fit.verdict == RegistrationVerdict::kAmbiguous && options.free_space_check) {
+    bool settled = true;
+    double worst_gap = 1.0;
+    for (const RegistrationResult::Alternative& alt : t_fit.alternatives) {
+      if (alt.relative_rank < ro.ambiguous_rank) continue;
+      const double gap = violation(alt.transform) - out.t_obj_free_space_violation;
+      worst_gap = std::min(worst_gap, gap);
+      if (gap < options.free_space_min_gain) settled = false;
+    }
+    if (settled) {
+      judged.ambiguous_rank = 2.0;  // no alternative counts: the goal view ruled them out
+      judge(judged, &t_fit);
+      std::snprintf(buf, sizeof buf,
+                    "the registration's comparable alternatives were ruled out by the goal view: each shows at least %.0f %% more of the moved object "
+                    "in front of it",
+                    100.0 * worst_gap);
+      out.t_obj_notes.emplace_back(buf);
+    }
+  }
+  out.t_obj_registration = t_fit;
+  out.t_obj_verdict = t_fit.verdict;
+  out.t_obj_reasons = t_fit.reasons;
+  for (const std::string& w : out.t_obj_warnings) out.t_obj_reasons.push_back("doubtful: " + w);
+  if (!out.t_obj_warnings.empty() && out.t_obj_verdict == RegistrationVerdict::kConfident) out.t_obj_verdict = RegistrationVerdict::kDoubtful;
+  for (const RegistrationResult::Alternative& a : t_fit.alternatives) {
+    out.t_obj_alternatives.push_back(to_centroid_convention(a.transform, out.initial_centroid));
   }
   out.seconds_assembly = seconds_since(ta);
   out.seconds_total = seconds_since(t0);

@@ -38,6 +38,7 @@
 
 #include "common/status.h"
 #include "goal/camera.h"
+#include "goal/goal_workspace.h"
 #include "goal/mask_image.h"
 #include "goal/point_cloud.h"
 #include "goal/point_image_render.h"
@@ -145,7 +146,16 @@ struct GoalResult {
   double anchor_lift_before = 0.0;     // with anchor_support_choice: the replaced pose's lift
   double t_obj_free_space_violation = 0.0;  // share of the moved object in front of the goal view
   std::optional<FreeSpaceChoice> free_space_choice;
-  std::vector<std::string> t_obj_warnings;  // why T_obj is doubtful; empty = no reason found
+  std::vector<std::string> t_obj_warnings;  // the goal stage's own doubts (weak fit, free space); empty = none found
+  // The verdict on T_obj (registration.h): the registration's, made
+  // doubtful by any of the goal stage's warnings; its reasons are the
+  // registration's followed by the warnings. report.json and the
+  // consistency monitor use this one.
+  RegistrationVerdict t_obj_verdict = RegistrationVerdict::kConfident;
+  std::vector<std::string> t_obj_reasons;
+  std::vector<std::string> t_obj_notes;            // evidence that settled an ambiguity (the goal view's free space)
+  std::vector<RigidTransform> t_obj_alternatives;  // distinct poses the registration also found, centroid convention
+  RegistrationResult t_obj_registration;           // the registration behind T_obj (figures, alternatives)
   size_t target_points = 0, target_carved = 0, target_colour_removed = 0;  // T_obj target: kept, carved by the silhouette, removed by colour
   size_t background_points = 0, object_points = 0;
   std::optional<PlaneFit> table;
@@ -155,12 +165,16 @@ struct GoalResult {
   double seconds_assembly = 0.0, seconds_total = 0.0;
 };
 
-Result<GoalResult> run_goal_stage(const GoalInputs& in, const GoalOptions& options);
+// `workspace` (optional): the large buffers, reused across calls
+// (goal_workspace.h); the result does not depend on it.
+Result<GoalResult> run_goal_stage(const GoalInputs& in, const GoalOptions& options, GoalWorkspace* workspace = nullptr);
 
 // The assembly alone (scene -> P_G -> point images) for a given pose and
 // action mask: what the benchmark times. `result` receives the outputs and
-// counts; estimation fields are left untouched.
+// counts; estimation fields are left untouched. A caller that reuses
+// `result` and `workspace` across calls allocates no large buffer after
+// the first.
 Status assemble_goal(const GoalInputs& in, const RigidTransform& anchor_pose, const cv::Mat& action_mask, const GoalOptions& options,
-                     GoalResult* result);
+                     GoalResult* result, GoalWorkspace* workspace = nullptr);
 
 }  // namespace i2a::goal

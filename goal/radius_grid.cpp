@@ -64,6 +64,32 @@ void RadiusGrid::nearest(const Eigen::Vector3d& q, size_t* index, double* square
   fallback_->nearest(q, index, squared_distance);
 }
 
+size_t RadiusGrid::neighbourhood_count(const Eigen::Vector3d& q) const {
+  if (sorted_.empty()) return 0;
+  const Eigen::Vector3d c = (q - origin_) * inv_cell_;
+  if (!(c.x() >= -1.0 && c.y() >= -1.0 && c.z() >= -1.0 && c.x() < static_cast<double>(nx_ + 1) && c.y() < static_cast<double>(ny_ + 1) &&
+        c.z() < static_cast<double>(nz_ + 1))) {
+    return 0;
+  }
+  const auto range = [](double v, int64_t n, int64_t* lo, int64_t* hi) {
+    const int64_t i = static_cast<int64_t>(std::floor(v));
+    *lo = std::max<int64_t>(0, i - 1);
+    *hi = std::min<int64_t>(n - 1, i + 1);
+  };
+  int64_t x0, x1, y0, y1, z0, z1;
+  range(c.x(), nx_, &x0, &x1);
+  range(c.y(), ny_, &y0, &y1);
+  range(c.z(), nz_, &z0, &z1);
+  size_t count = 0;
+  for (int64_t x = x0; x <= x1; ++x) {
+    for (int64_t y = y0; y <= y1; ++y) {
+      const size_t column = static_cast<size_t>((x * ny_ + y) * nz_);
+      count += start_[column + static_cast<size_t>(z1) + 1] - start_[column + static_cast<size_t>(z0)];
+    }
+  }
+  return count;
+}
+
 bool RadiusGrid::nearest_within(const Eigen::Vector3d& q, double max_squared_distance, size_t* index, double* squared_distance) const {
   if (max_squared_distance > radius_ * radius_) {
     if (fallback_ == nullptr) std::abort();  // programming error: bound beyond the grid without a fallback

@@ -37,6 +37,9 @@ class RadiusGrid final : public NearestSearch {
   // programming error, not an input error).
   void nearest(const Eigen::Vector3d& q, size_t* index, double* squared_distance) const override;
   bool nearest_within(const Eigen::Vector3d& q, double max_squared_distance, size_t* index, double* squared_distance) const override;
+  // Points in the 3x3x3 cells around q's (q's own point included when q is
+  // one): a local density in nine subtractions (density_filter.h).
+  size_t neighbourhood_count(const Eigen::Vector3d& q) const;
 
  private:
   struct Entry {

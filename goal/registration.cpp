@@ -11,6 +11,7 @@
 
 #include <Eigen/Eigenvalues>
 
+#include "goal/density_filter.h"
 #include "goal/kd_tree.h"
 #include "goal/nearest_grid.h"
 #include "goal/parallel_for.h"
@@ -20,6 +21,15 @@
 #include "goal/trimmed_icp.h"
 
 namespace i2a::goal {
+
+const char* verdict_name(RegistrationVerdict v) {
+  switch (v) {
+    case RegistrationVerdict::kConfident: return "confident";
+    case RegistrationVerdict::kAmbiguous: return "ambiguous";
+    case RegistrationVerdict::kDoubtful: return "doubtful";
+  }
+  return "unknown";
+}
 
 const std::vector<Eigen::Matrix3d>& axis_permutation_rotations() {
   static const std::vector<Eigen::Matrix3d> kRotations = [] {
@@ -174,7 +184,7 @@ Metrics score(const std::vector<Eigen::Vector3d>& source, const std::vector<size
 struct Candidate {
   int id = 0;
   RigidTransform t;
-  Metrics m;
+  Metrics m;  // m.rank: what candidates are ranked by (two-sided once exact)
 };
 
 // Keeps, best first, up to `keep` candidates that differ from every kept one
@@ -207,20 +217,82 @@ bool better(const Candidate& a, const Candidate& b) {
 
 }  // namespace
 
+namespace {
+
+std::vector<Eigen::Vector3d> gather(const std::vector<Eigen::Vector3d>& points, const std::vector<size_t>& idx) {
+  std::vector<Eigen::Vector3d> out;
+  out.reserve(idx.size());
+  for (size_t i : idx) out.push_back(points[i]);
+  return out;
+}
+
+std::vector<Rgb8> gather_colors(const std::vector<Rgb8>* colors, const std::vector<size_t>& idx) {
+  std::vector<Rgb8> out;
+  if (colors == nullptr) return out;
+  out.reserve(idx.size());
+  for (size_t i : idx) out.push_back((*colors)[i]);
+  return out;
+}
+
+// Of the points of `queries` (subset) moved by `pose`, how many lie within
+// 3 d, 2 d and d of `other` (a RadiusGrid of radius 3 d).
+void count_near(const std::vector<Eigen::Vector3d>& queries, const std::vector<size_t>& sub, const RadiusGrid& other, const RigidTransform& pose,
+                double d, int threads, size_t* near3, size_t* near2, size_t* near1) {
+  std::vector<size_t> idx;
+  std::vector<double> d2;
+  nearest_all(other, queries, &sub, pose.R, pose.t, threads, &idx, &d2, 3.0 * d);
+  for (double v : d2) {
+    if (!std::isfinite(v)) continue;
+    ++*near3;
+    *near2 += v <= 4.0 * d * d ? 1 : 0;
+    *near1 += v <= d * d ? 1 : 0;
+  }
+}
+
+}  // namespace
+
 Result<RegistrationResult> register_clouds(const std::vector<Eigen::Vector3d>& source, const std::vector<Eigen::Vector3d>& target,
                                            const RegistrationOptions& options) {
   I2A_RETURN_IF_ERROR(check_registrable(source, "registration source"));
   I2A_RETURN_IF_ERROR(check_registrable(target, "registration target"));
   if (!(options.inlier_distance > 0.0)) return Status::error("registration: inlier_distance must be positive");
-  ColorCheck colors;
-  if (options.source_colors != nullptr || options.target_colors != nullptr) {
-    if (options.source_colors == nullptr || options.target_colors == nullptr || options.source_colors->size() != source.size() ||
-        options.target_colors->size() != target.size()) {
-      return Status::error("registration: colours must be given for both clouds, one per point");
-    }
-    colors = ColorCheck{options.source_colors, options.target_colors, options.color_tolerance * options.color_tolerance};
+  const bool with_colors = options.source_colors != nullptr || options.target_colors != nullptr;
+  if (with_colors && (options.source_colors == nullptr || options.target_colors == nullptr || options.source_colors->size() != source.size() ||
+                      options.target_colors->size() != target.size())) {
+    return Status::error("registration: colours must be given for both clouds, one per point");
   }
   const int threads = std::max(1, options.threads);
+  const double d = options.inlier_distance;
+  const double tol2 = options.color_tolerance * options.color_tolerance;
+
+  // Sparse clutter (sensor outliers) leaves both clouds the same way before
+  // any fitting (density_filter.h): the search must not depend on which
+  // cloud is the cluttered one. Dense clutter is left to the trimming. The
+  // final figures count every point of both clouds.
+  DensityFilterOptions dfo;
+  dfo.cell = d;
+  dfo.min_share = options.clutter_min_share;
+  // One-sided (the search the goal stage was tuned with): the source's
+  // fine subset loses its isolated points by a k-NN test, the target is
+  // used as it is.
+  const bool one_sided = !options.symmetric;
+  const auto all_of = [](size_t n) {
+    std::vector<size_t> v;
+    v.reserve(n);
+    for (size_t i = 0; i < n; ++i) v.push_back(i);
+    return v;
+  };
+  const std::vector<size_t> src_keep = one_sided ? all_of(source.size()) : dense_points(source, dfo);
+  const std::vector<size_t> tgt_keep = one_sided ? all_of(target.size()) : dense_points(target, dfo);
+  const std::vector<Eigen::Vector3d> src = gather(source, src_keep);
+  const std::vector<Eigen::Vector3d> tgt = gather(target, tgt_keep);
+  const std::vector<Rgb8> src_rgb = gather_colors(options.source_colors, src_keep);
+  const std::vector<Rgb8> tgt_rgb = gather_colors(options.target_colors, tgt_keep);
+  ColorCheck colors, reverse_colors;
+  if (with_colors) {
+    colors = ColorCheck{&src_rgb, &tgt_rgb, tol2};
+    reverse_colors = ColorCheck{&tgt_rgb, &src_rgb, tol2};
+  }
 
   // The exact KD-tree is not needed until the screening on the coarse grid
   // is done: with two or more threads it is built on a helper thread
@@ -228,42 +300,51 @@ Result<RegistrationResult> register_clouds(const std::vector<Eigen::Vector3d>& s
   // depends on the thread count, never a result.
   std::unique_ptr<KdTree> tree_ptr;
   JoinOnExit builder;
-  // With them, the exact fixed-radius grid every score uses (same answers
-  // as the tree's bounded queries, several times faster).
+  // With it, the exact fixed-radius grid every forward score uses (same
+  // answers as the tree's bounded queries, several times faster).
   std::unique_ptr<RadiusGrid> scorer_ptr;
   const auto build_exact = [&] {
-    tree_ptr = std::make_unique<KdTree>(target);
-    scorer_ptr = std::make_unique<RadiusGrid>(target, options.inlier_distance, tree_ptr.get());
+    tree_ptr = std::make_unique<KdTree>(tgt);
+    scorer_ptr = std::make_unique<RadiusGrid>(tgt, d, tree_ptr.get());
   };
   if (threads >= 2) builder.thread = std::thread(build_exact);
-  const NearestGrid grid(target, options.grid_cells);
-  // Source subsets, all drawn from the points that are not isolated: sparse
-  // clutter (sensor outliers) is dropped before any fitting; dense clutter
-  // is left to the trimming. Final metrics use every source point.
-  const std::vector<size_t> dense = dense_subset(source, stride_subsample(source.size(), options.fine_points), 4, 3.0);
-  const auto pick = [&dense](size_t n) {
+  const NearestGrid grid(tgt, options.grid_cells);
+  // The reverse side: target points near the moved source.
+  const RadiusGrid near_source(src, d);
+  const std::vector<size_t> fine =
+      one_sided ? dense_subset(src, stride_subsample(src.size(), options.fine_points), 4, 3.0) : stride_subsample(src.size(), options.fine_points);
+  const auto pick = [&fine](size_t n) {
     std::vector<size_t> out;
-    for (size_t i : stride_subsample(dense.size(), n)) out.push_back(dense[i]);
+    for (size_t i : stride_subsample(fine.size(), n)) out.push_back(fine[i]);
     return out;
   };
-  const std::vector<size_t>& fine = dense;
   const std::vector<size_t> mid = pick(options.mid_points);
   const std::vector<size_t> coarse = pick(options.coarse_points);
-  const std::vector<size_t> target_sub = stride_subsample(target.size(), options.fine_points);
-  const double grid_inlier = options.inlier_distance + grid.cell_size();
+  const std::vector<size_t> tgt_fine = stride_subsample(tgt.size(), options.fine_points);
+  std::vector<size_t> tgt_mid;
+  for (size_t i : stride_subsample(tgt_fine.size(), options.mid_points)) tgt_mid.push_back(tgt_fine[i]);
+  // The target's axes and centroid from its points that are not isolated.
+  const std::vector<size_t> tgt_axes_points = one_sided ? dense_subset(tgt, stride_subsample(tgt.size(), options.mid_points), 4, 3.0) : tgt_mid;
+  const double grid_inlier = d + grid.cell_size();
 
-  // Hypotheses (source -> target), centred on outlier-robust centroids.
-  const std::vector<size_t> tgt_dense = dense_subset(target, stride_subsample(target.size(), options.mid_points), 4, 3.0);
-  const PrincipalAxes ps = principal_axes(source, &mid);
-  const PrincipalAxes pt = principal_axes(target, &tgt_dense);
-  // A partial view's centroid is not the whole object's: besides centring,
-  // each rotation is also tried with the source shifted along the target's
-  // principal axes by a quarter of the target's extent there.
-  std::vector<Eigen::Vector3d> shifts{Eigen::Vector3d::Zero()};
+  // Hypotheses (source -> target), centred on the dense clouds' centroids.
+  // A partial view's centroid is not the whole object's, and either cloud
+  // may be the partial one: each rotation is also tried with the source
+  // moved along the target's principal axes by a quarter of the target's
+  // extent there, and with the source's centroid taken a quarter of the
+  // source's extent along its own axes (the same hypotheses seen from the
+  // target's side).
+  const PrincipalAxes ps = principal_axes(src, &mid);
+  const PrincipalAxes pt = principal_axes(tgt, &tgt_axes_points);
+  std::vector<Eigen::Vector3d> shifts_t{Eigen::Vector3d::Zero()}, shifts_s;
   if (options.shift_hypotheses) {
     for (int k = 0; k < 3; ++k) {
-      const double half_extent = std::sqrt(3.0 * std::max(pt.variances(k), 0.0));  // uniform-box estimate
-      for (double sgn : {-1.0, 1.0}) shifts.push_back(sgn * 0.5 * half_extent * pt.axes.col(k));
+      const double ht = std::sqrt(3.0 * std::max(pt.variances(k), 0.0));  // uniform-box estimate of the half extent
+      const double hs = std::sqrt(3.0 * std::max(ps.variances(k), 0.0));
+      for (double sgn : {-1.0, 1.0}) {
+        shifts_t.push_back(sgn * 0.5 * ht * pt.axes.col(k));
+        if (!one_sided) shifts_s.push_back(sgn * 0.5 * hs * ps.axes.col(k));
+      }
     }
   }
   std::vector<Eigen::Matrix3d> rotations;
@@ -274,7 +355,8 @@ Result<RegistrationResult> register_clouds(const std::vector<Eigen::Vector3d>& s
   for (const Eigen::Matrix3d& r : so3_grid(options.rotation_grid)) rotations.push_back(r);
   std::vector<RigidTransform> hyps;
   for (const Eigen::Matrix3d& r : rotations) {
-    for (const Eigen::Vector3d& d : shifts) hyps.push_back(RigidTransform{r, pt.centroid + d - r * ps.centroid});
+    for (const Eigen::Vector3d& v : shifts_t) hyps.push_back(RigidTransform{r, pt.centroid + v - r * ps.centroid});
+    for (const Eigen::Vector3d& v : shifts_s) hyps.push_back(RigidTransform{r, pt.centroid - r * (ps.centroid + v)});
   }
   for (const RigidTransform& g : options.initial_guesses) hyps.push_back(g);
   if (hyps.empty()) return Status::error("registration: no hypotheses enabled");
@@ -295,16 +377,16 @@ Result<RegistrationResult> register_clouds(const std::vector<Eigen::Vector3d>& s
   quick.max_iterations = std::max(1, options.screen_iterations / 2);
   const std::vector<size_t> tiny = pick(std::max<size_t>(options.quick_points, 16));
   parallel_tasks(hyps.size(), threads, [&](size_t h) {
-    const IcpResult r = trimmed_icp(source, &tiny, grid, hyps[h], quick);
-    cands[h] = {static_cast<int>(h), r.transform, score(source, &tiny, grid, r.transform, grid_inlier, 1, colors)};
+    const IcpResult r = trimmed_icp(src, &tiny, grid, hyps[h], quick);
+    cands[h] = {static_cast<int>(h), r.transform, score(src, &tiny, grid, r.transform, grid_inlier, 1, colors)};
   });
   std::sort(cands.begin(), cands.end(), better);
   const double nms_angle = 10.0 * M_PI / 180.0;
   keep_distinct(&cands, std::max<size_t>(1, options.screen_keep), nms_angle, 2.0 * grid_inlier, ps.centroid);
   parallel_tasks(cands.size(), threads, [&](size_t h) {
-    const IcpResult r = trimmed_icp(source, &coarse, grid, cands[h].t, search);
+    const IcpResult r = trimmed_icp(src, &coarse, grid, cands[h].t, search);
     cands[h].t = r.transform;
-    cands[h].m = score(source, &coarse, grid, r.transform, grid_inlier, 1, colors);
+    cands[h].m = score(src, &coarse, grid, r.transform, grid_inlier, 1, colors);
   });
   std::sort(cands.begin(), cands.end(), better);
   keep_distinct(&cands, std::max<size_t>(1, options.keep_hypotheses), nms_angle, 2.0 * grid_inlier, ps.centroid);
@@ -313,26 +395,36 @@ Result<RegistrationResult> register_clouds(const std::vector<Eigen::Vector3d>& s
   else build_exact();
   const KdTree& tree = *tree_ptr;
   const RadiusGrid& scorer = *scorer_ptr;
+  // Exact ranks are two-sided: the geometric mean of the share of source
+  // points near the target and of target points near the moved source
+  // (near and alike, with colours), so that neither cloud's partial view or
+  // clutter decides alone.
+  const auto two_sided = [&](const std::vector<size_t>& s_sub, const RigidTransform& t) {
+    Metrics m = score(src, &s_sub, scorer, t, d, 1, colors);
+    const Metrics r = score(tgt, &tgt_mid, near_source, t.inverse(), d, 1, reverse_colors);
+    if (!one_sided) m.rank = std::sqrt(std::max(m.rank, 0.0) * std::max(r.rank, 0.0));
+    return m;
+  };
 
   // Survivors converge on the grid, then are ranked exactly.
   IcpOptions converge = search;
   converge.max_iterations = options.coarse_iterations;
   parallel_tasks(cands.size(), threads, [&](size_t k) {
-    const IcpResult r = trimmed_icp(source, &mid, grid, cands[k].t, converge);
+    const IcpResult r = trimmed_icp(src, &mid, grid, cands[k].t, converge);
     cands[k].t = r.transform;
-    cands[k].m = score(source, &mid, scorer, cands[k].t, options.inlier_distance, 1, colors);
+    cands[k].m = two_sided(mid, cands[k].t);
   });
   std::sort(cands.begin(), cands.end(), better);
-  keep_distinct(&cands, cands.size(), nms_angle, 2.0 * options.inlier_distance, ps.centroid);
-
+  keep_distinct(&cands, cands.size(), nms_angle, 2.0 * d, ps.centroid);
 
   // The best few refine against the exact tree (still searching), then the
   // winner is polished with the usual trimming; the distance cap keeps far
-  // clutter out of the final Kabsch steps.
+  // clutter (and what the other cloud does not show) out of the final
+  // steps.
   const size_t refine_n = std::min(cands.size(), std::max<size_t>(1, options.refine_hypotheses));
   IcpOptions refine = search;
   refine.max_iterations = options.refine_iterations;
-  refine.search_bound = 10.0 * options.inlier_distance;
+  refine.search_bound = 10.0 * d;
   // Each refinement fills its own normal cache: a shared one would be written
   // from two threads. A normal is a pure function of its index, so the
   // caches agree and the results do not depend on the thread count.
@@ -340,33 +432,39 @@ Result<RegistrationResult> register_clouds(const std::vector<Eigen::Vector3d>& s
     TargetNormals normals(tree);
     IcpOptions mine = refine;
     if (options.point_to_plane) mine.normals = &normals;
-    const IcpResult r = trimmed_icp(source, &mid, tree, cands[k].t, mine);
+    const IcpResult r = trimmed_icp(src, &mid, tree, cands[k].t, mine);
     cands[k].t = r.transform;
-    cands[k].m = score(source, &mid, scorer, cands[k].t, options.inlier_distance, 1, colors);
+    cands[k].m = two_sided(mid, cands[k].t);
   });
   std::sort(cands.begin(), cands.begin() + static_cast<std::ptrdiff_t>(refine_n), better);
   IcpOptions polish = refine;
   polish.max_iterations = options.fine_iterations;
-  polish.max_distance = 3.0 * options.inlier_distance;
+  polish.max_distance = 3.0 * d;
   polish.lambda = options.polish_lambda;
   polish.threads = threads;
-  TargetNormals polish_normals(tree);
+  TargetNormals polish_normals(tree, options.normal_neighbours);
   if (options.point_to_plane) polish.normals = &polish_normals;
-  const IcpResult polished = trimmed_icp(source, &fine, tree, cands[0].t, polish);
+  const IcpResult polished = trimmed_icp(src, &fine, tree, cands[0].t, polish);
 
   RegistrationResult out;
   out.transform = polished.transform;
   out.transform.R = orthonormalize(out.transform.R);
   out.hypotheses = static_cast<int>(hyps.size());
   out.chosen_hypothesis = cands[0].id;
-  const Metrics full = score(source, nullptr, scorer, out.transform, options.inlier_distance, threads, colors);
-  out.fitness = full.fitness;
-  out.rmse = full.rmse;
-  out.color_agreement = full.color_agreement;
+  // Final figures over every point of both clouds, clutter included.
+  {
+    ColorCheck all;
+    if (with_colors) all = ColorCheck{options.source_colors, &tgt_rgb, tol2};
+    const Metrics full = score(source, nullptr, scorer, out.transform, d, threads, all);
+    out.fitness = full.fitness;
+    out.rmse = full.rmse;
+    out.color_agreement = full.color_agreement;
+    out.reverse_fitness = score(target, nullptr, near_source, out.transform.inverse(), d, threads).fitness;
+  }
   for (size_t k = 1; k < cands.size(); ++k) {
     const double ang = rotation_angle_between(cands[k].t.R, cands[0].t.R);
     const double dt = (cands[k].t.apply(ps.centroid) - cands[0].t.apply(ps.centroid)).norm();
-    if (ang > 5.0 * M_PI / 180.0 || dt > 5.0 * options.inlier_distance) {
+    if (ang > options.alternative_angle_deg * M_PI / 180.0 || dt > 5.0 * d) {
       const double rel = cands[k].m.rank / std::max(cands[0].m.rank, 1e-12);
       if (out.alternatives.empty()) {
         out.runner_up_fitness = rel;
@@ -381,25 +479,69 @@ Result<RegistrationResult> register_clouds(const std::vector<Eigen::Vector3d>& s
   // allows for the subset's sparser sampling.
   {
     std::vector<Eigen::Vector3d> moved(fine.size());
-    for (size_t i = 0; i < fine.size(); ++i) moved[i] = out.transform.apply(source[fine[i]]);
-    const RadiusGrid src_grid(moved, 2.0 * options.inlier_distance);
+    for (size_t i = 0; i < fine.size(); ++i) moved[i] = out.transform.apply(src[fine[i]]);
+    const RadiusGrid src_grid(moved, 2.0 * d);
+    const std::vector<size_t> target_sub = stride_subsample(target.size(), options.fine_points);
     std::vector<size_t> idx;
     std::vector<double> d2;
-    nearest_all(src_grid, target, &target_sub, Eigen::Matrix3d::Identity(), Eigen::Vector3d::Zero(), threads, &idx, &d2,
-                2.0 * options.inlier_distance);
-    const double in2 = 4.0 * options.inlier_distance * options.inlier_distance;
+    nearest_all(src_grid, target, &target_sub, Eigen::Matrix3d::Identity(), Eigen::Vector3d::Zero(), threads, &idx, &d2, 2.0 * d);
     size_t count = 0;
-    for (double v : d2) count += v <= in2 ? 1 : 0;
+    for (double v : d2) count += v <= 4.0 * d * d ? 1 : 0;
     out.overlap = d2.empty() ? 0.0 : static_cast<double>(count) / static_cast<double>(d2.size());
   }
-  if (out.fitness < options.min_fitness) {
-    char buf[256];
+  // Tightness: of the points within 3 d of the other cloud (what the overlap
+  // lets fit), the share within d, both sides on their fine subsets. A
+  // right pose puts nearly all of them within d; a pose that merely crosses
+  // the other surface, or clouds of different shapes, leave many between d
+  // and 3 d.
+  {
+    const RadiusGrid wide_target(tgt, 3.0 * d), wide_source(src, 3.0 * d);
+    size_t s3 = 0, s2 = 0, s1 = 0, t3 = 0, t2 = 0, t1 = 0;
+    count_near(src, fine, wide_target, out.transform, d, threads, &s3, &s2, &s1);
+    count_near(tgt, tgt_fine, wide_source, out.transform.inverse(), d, threads, &t3, &t2, &t1);
+    out.tightness = s3 + t3 ? static_cast<double>(s1 + t1) / static_cast<double>(s3 + t3) : 0.0;
+  }
+  // Nothing fits when neither cloud fits the other (one-sided: when the
+  // source does not).
+  if ((one_sided ? out.fitness : std::max(out.fitness, out.reverse_fitness)) < options.min_fitness) {
+    char buf[360];
     std::snprintf(buf, sizeof buf,
-                  "registration: no hypothesis fits (best of %d: fitness %.3f < %.3f within %.4g, rmse %.4g); the clouds do not overlap enough or differ in scale",
-                  out.hypotheses, out.fitness, options.min_fitness, options.inlier_distance, out.rmse);
+                  "registration: no hypothesis fits (best of %d: %.3f of the source and %.3f of the target within %.4g of the other, both < %.3f; rmse "
+                  "%.4g); the clouds do not overlap enough or differ in scale",
+                  out.hypotheses, out.fitness, out.reverse_fitness, d, options.min_fitness, out.rmse);
     return Status::error(buf);
   }
+  judge(options, &out);
   return out;
+}
+
+void judge(const RegistrationOptions& options, RegistrationResult* r) {
+  char buf[360];
+  r->reasons.clear();
+  r->verdict = RegistrationVerdict::kConfident;
+  for (const RegistrationResult::Alternative& a : r->alternatives) {
+    if (a.relative_rank < options.ambiguous_rank) continue;
+    std::snprintf(buf, sizeof buf, "ambiguous: a pose %.1f deg away scores %.2f of the best (at least %.2f): the shapes look alike there (a symmetry)",
+                  a.angle * 180.0 / M_PI, a.relative_rank, options.ambiguous_rank);
+    r->reasons.emplace_back(buf);
+    r->verdict = RegistrationVerdict::kAmbiguous;
+    break;
+  }
+  const bool weak = std::max(r->fitness, r->reverse_fitness) < options.doubtful_fitness;
+  const bool loose = r->tightness < options.min_tightness;
+  if (weak) {
+    std::snprintf(buf, sizeof buf, "doubtful: weak fit, %.0f %% of the source and %.0f %% of the target lie within %.4g of the other (both below %.0f %%)",
+                  100.0 * r->fitness, 100.0 * r->reverse_fitness, options.inlier_distance, 100.0 * options.doubtful_fitness);
+    r->reasons.emplace_back(buf);
+  }
+  if (loose) {
+    std::snprintf(buf, sizeof buf,
+                  "doubtful: loose fit, of the points within %.4g of the other cloud only %.0f %% are within %.4g (below %.0f %%): the pose is off or the "
+                  "shapes differ",
+                  3.0 * options.inlier_distance, 100.0 * r->tightness, options.inlier_distance, 100.0 * options.min_tightness);
+    r->reasons.emplace_back(buf);
+  }
+  if ((weak || loose) && r->verdict == RegistrationVerdict::kConfident) r->verdict = RegistrationVerdict::kDoubtful;
 }
 
 }  // namespace i2a::goal

@@ -61,6 +61,19 @@ struct RegistrationOptions {
   bool try_identity = true;
   int rotation_grid = 128;         // SO(3) grid size, 0 = none
   bool shift_hypotheses = true;    // also start shifted along the target's axes
+  // Symmetric search (default): sparse clutter leaves both clouds, the
+  // source's centroid is also shifted along the source's axes, exact ranks
+  // are two-sided, so that neither cloud's partial view or clutter decides
+  // (issue 10). false: the one-sided search the goal stage was tuned with
+  // (isolated source points dropped, target as is, ranks by the source's
+  // share alone); the figures and the verdict are computed the same way.
+  bool symmetric = true;
+  // Sparse clutter: a point whose neighbourhood holds fewer than this share
+  // of the median neighbourhood's points is left out of the fitting, in
+  // both clouds (density_filter.h).
+  double clutter_min_share = 0.1;
+  int normal_neighbours = 8;       // k of the polish's PCA normals
+  double alternative_angle_deg = 5.0;  // a candidate this far (or 5 inlier distances) from the estimate is an alternative
   bool point_to_plane = true;      // final polish with point-to-plane steps
   std::vector<RigidTransform> initial_guesses;  // extra hypotheses (source -> target)
   // Optional colours (one per point of each cloud). When given, hypotheses
@@ -73,6 +86,13 @@ struct RegistrationOptions {
   const std::vector<Rgb8>* target_colors = nullptr;
   double color_tolerance = 80.0;
   int threads = 1;
+  // Verdict (judge()): ambiguous when a distinct alternative ranks at
+  // least ambiguous_rank of the best; doubtful when neither cloud fits the
+  // other by doubtful_fitness, or fewer than min_tightness of the points
+  // within 3 inlier distances of the other cloud are within one.
+  double ambiguous_rank = 0.9;
+  double doubtful_fitness = 0.5;
+  double min_tightness = 0.8;
 
   // Settings for work done once per episode, off the real-time path (the
   // anchor pose, T_obj): a finer grid, more survivors and points than the
@@ -98,13 +118,25 @@ struct RegistrationOptions {
   }
 };
 
+// How far an estimate can be trusted (docs/goal.md, "Self-knowledge").
+enum class RegistrationVerdict {
+  kConfident,  // unique, and the fit is as tight as the overlap allows
+  kAmbiguous,  // another distinct pose scores comparably (a symmetric object): see alternatives
+  kDoubtful,   // unique but the fit is weak or loose for what the clouds overlap: see reasons
+};
+const char* verdict_name(RegistrationVerdict v);
+
 struct RegistrationResult {
   RigidTransform transform;     // source -> target, origin convention
+  RegistrationVerdict verdict = RegistrationVerdict::kConfident;
+  std::vector<std::string> reasons;  // why the verdict is not kConfident, one sentence each
   double fitness = 0.0;         // fraction of source points within inlier_distance
   double rmse = 0.0;            // over those inliers, metres
   double overlap = 0.0;         // fraction of target points within 2 x inlier_distance of the moved source (fine subset)
+  double reverse_fitness = 0.0; // fraction of target points within inlier_distance of the moved source (its dense points)
+  double tightness = 0.0;       // of the points within 3 inlier distances of the other cloud, the share within one (both sides)
   int hypotheses = 0;           // tried
-  int chosen_hypothesis = -1;   // index in the order tried
+  int chosen_hypothesis = -1;   // index in the order tried (source-side hypotheses first, then target-side ones)
   double color_agreement = 1.0; // fraction of inliers whose colours agree (1 when no colours given)
   double runner_up_fitness = 0.0;      // relative rank score of the best hypothesis ending at a different pose (1 = as good)
   double runner_up_angle = 0.0;        // its rotation distance from the winner, radians
@@ -122,6 +154,11 @@ struct RegistrationResult {
 
 Result<RegistrationResult> register_clouds(const std::vector<Eigen::Vector3d>& source, const std::vector<Eigen::Vector3d>& target,
                                            const RegistrationOptions& options);
+
+// Sets verdict and reasons from the result's figures and alternatives
+// (register_clouds calls it; callers that change the result, e.g. by
+// choosing an alternative with evidence of their own, call it again).
+void judge(const RegistrationOptions& options, RegistrationResult* result);
 
 // Principal axes (columns, descending variance, right-handed) and centroid.
 struct PrincipalAxes {

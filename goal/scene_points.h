@@ -36,6 +36,10 @@ struct ScenePoints {
 // must match. far_plane <= 0 disables the far flag.
 Result<ScenePoints> make_scene_points(const cv::Mat& rgb_bgr, const cv::Mat& depth_m, const Intrinsics& k,
                                       const RigidTransform& cam_to_world, double far_plane);
+// The same into `out`, reusing its buffers: no allocation when they already
+// hold an image of this size (goal_workspace.h).
+Status fill_scene_points(const cv::Mat& rgb_bgr, const cv::Mat& depth_m, const Intrinsics& k, const RigidTransform& cam_to_world, double far_plane,
+                         ScenePoints* out);
 
 // Valid points of a mask (CV_8UC1, 1 = selected) as a cloud in camera or
 // world frame; `pixels` receives their pixel indices when non-null.

@@ -1,8 +1,12 @@
 // Benchmarks of the goal stage (Google Benchmark).
 //
 //   GoalAssembly/1024   scene -> P_G -> 256x256 goal RGB + xyz with the depth
-//                       test (budget 300 ms); baseline: the same assembly with
-//                       the release's last-point-wins projection.
+//                       test (budget 300 ms), steady state: result and
+//                       workspace reused (goal_workspace.h); baseline: the
+//                       same assembly with the release's last-point-wins
+//                       projection.
+//   GoalAssemblyFirstCall/1024  the same from a fresh result and workspace
+//                       every time (what every call cost before the reuse).
 //   DepthDecode/1024    RLBench RGB-packed depth -> metres.
 //   Register50k/threads correspondence-free registration of a 50k-point
 //                       source (70 % partial view + noise, 30 % outliers)
@@ -101,24 +105,40 @@ const AssemblyInputs& assembly_inputs() {
   return a;
 }
 
-void run_assembly(benchmark::State& state, bool depth_test) {
+// steady: the result and the workspace are reused across iterations (the
+// demo's episode after episode); otherwise each iteration starts afresh,
+// as a first call does, and maps every large buffer anew.
+void run_assembly(benchmark::State& state, bool depth_test, bool steady) {
   const AssemblyInputs& a = assembly_inputs();
   GoalOptions opt;
   opt.depth_test = depth_test;
+  GoalResult kept;
+  GoalWorkspace workspace;
+  if (steady) {
+    // Warm-up outside the timing: the first call plans the buffers.
+    if (const Status s = assemble_goal(a.in, a.pose, a.action, opt, &kept, &workspace); !s.is_ok()) {
+      state.SkipWithError(s.message().c_str());
+      return;
+    }
+  }
   for (auto _ : state) {
-    GoalResult r;
-    const Status s = assemble_goal(a.in, a.pose, a.action, opt, &r);
+    GoalResult fresh;
+    GoalWorkspace fresh_ws;
+    GoalResult* r = steady ? &kept : &fresh;
+    const Status s = assemble_goal(a.in, a.pose, a.action, opt, r, steady ? &workspace : &fresh_ws);
     if (!s.is_ok()) {
       state.SkipWithError(s.message().c_str());
       break;
     }
-    benchmark::DoNotOptimize(r.goal_image.filled);
+    benchmark::DoNotOptimize(r->goal_image.filled);
   }
   state.counters["points"] = static_cast<double>(a.in.depth.total() + a.in.object_cloud.size());
+  state.counters["huge_page_advice"] = static_cast<double>(workspace.huge_page_advice);
 }
 
-void BM_GoalAssembly(benchmark::State& state) { run_assembly(state, true); }
-void BM_GoalAssemblyReleaseProjection(benchmark::State& state) { run_assembly(state, false); }
+void BM_GoalAssembly(benchmark::State& state) { run_assembly(state, true, true); }
+void BM_GoalAssemblyFirstCall(benchmark::State& state) { run_assembly(state, true, false); }
+void BM_GoalAssemblyReleaseProjection(benchmark::State& state) { run_assembly(state, false, true); }
 
 void BM_DepthDecode(benchmark::State& state) {
   const AssemblyInputs& a = assembly_inputs();
@@ -225,6 +245,7 @@ void stats(benchmark::internal::Benchmark* b) {
 }
 
 BENCHMARK(BM_GoalAssembly)->Name("GoalAssembly/1024")->Apply(stats);
+BENCHMARK(BM_GoalAssemblyFirstCall)->Name("GoalAssemblyFirstCall/1024")->Apply(stats);
 BENCHMARK(BM_GoalAssemblyReleaseProjection)->Name("GoalAssemblyReleaseProjection/1024")->Apply(stats);
 BENCHMARK(BM_DepthDecode)->Name("DepthDecode/1024")->Apply(stats);
 BENCHMARK(BM_Register50k)->Name("Register50k/threads")->Arg(1)->Arg(2)->UseRealTime()->Apply(stats);

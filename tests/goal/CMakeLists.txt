@@ -9,6 +9,14 @@ i2a_add_gtest(goal_geometry_test
 i2a_add_gtest(goal_registration_test
   SOURCES registration_test.cpp
   LIBS i2a_goal)
+# The robustness matrix (issue 10): both directions, every factor.
+i2a_add_gtest(goal_registration_matrix_test
+  SOURCES registration_matrix_test.cpp
+  LIBS i2a_goal)
+# Buffer reuse across calls (replaces the global operator new to count).
+i2a_add_gtest(goal_workspace_test
+  SOURCES goal_workspace_test.cpp
+  LIBS i2a_goal)
 i2a_add_gtest(goal_stage_test
   SOURCES goal_stage_test.cpp
   LIBS i2a_goal)
@@ -21,6 +29,6 @@ endif()
 # through gtest_discover_tests' ENVIRONMENT list (only its first entry does),
 # so the goal tests also get the two directories at compile time; the
 # environment variables, when set, take precedence.
-foreach(t goal_io_test goal_geometry_test goal_registration_test goal_stage_test)
+foreach(t goal_io_test goal_geometry_test goal_registration_test goal_registration_matrix_test goal_stage_test)
   target_compile_definitions(${t} PRIVATE I2A_GOAL_TEST_SOURCE_DIR="${PROJECT_SOURCE_DIR}" I2A_GOAL_TEST_BUILD_DIR="${PROJECT_BINARY_DIR}")
 endforeach()

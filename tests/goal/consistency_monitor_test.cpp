@@ -92,5 +92,28 @@ TEST(ConsistencyMonitor, ChunksAfterTheGraspAreChecked) {
   EXPECT_TRUE(monitor_chunks(m, open).chunks.empty());
 }
 
+TEST(ConsistencyMonitor, UsesTheVerdictOnTObjAndItsAlternatives) {
+  // T_obj ambiguous (a cup: the same goal turned 90 deg about the vertical
+  // axis through its centroid fits as well); the policy carries the cup to
+  // the alternative. It disagrees with T_obj, agrees with the alternative,
+  // and the report says T_obj was not confident.
+  const Scene s;
+  const RigidTransform alt{axis_angle(Eigen::Vector3d(0, 0, 1), 0.8 + M_PI / 2), s.t_obj.t};
+  ConsistencyMonitor m(s.t_obj, s.c);
+  m.set_reference(RegistrationVerdict::kAmbiguous, {"ambiguous: a pose 90.0 deg away scores 0.98 of the best"}, {alt});
+  const RigidTransform release_alt = to_origin_convention(alt, s.c) * s.grasp;
+  const ChunkConsistency c = m.check(2, s.grasp, release_alt);
+  EXPECT_TRUE(c.exceeds_rotation);
+  EXPECT_EQ(c.matches_alternative, 0);
+  EXPECT_EQ(m.check(2, s.grasp, s.release()).matches_alternative, -1);  // agrees with T_obj itself
+  std::vector<std::vector<GripperWaypoint>> chunks{{{s.grasp, 1.0}, {s.grasp, 0.0}}, {{release_alt, 0.0}}};
+  const std::string json = monitor_chunks(m, chunks).to_json();
+  EXPECT_NE(json.find("\"t_obj_verdict\":\"ambiguous\""), std::string::npos) << json;
+  EXPECT_NE(json.find("\"matches_alternative\":0"), std::string::npos) << json;
+  // A confident T_obj has no alternatives to agree with.
+  m.set_reference(RegistrationVerdict::kConfident, {}, {alt});
+  EXPECT_EQ(m.check(2, s.grasp, release_alt).matches_alternative, -1);
+}
+
 }  // namespace
 }  // namespace i2a::goal

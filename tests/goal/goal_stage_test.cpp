@@ -23,6 +23,7 @@
 
 #include "goal/depth_image.h"
 #include "goal/file_io.h"
+#include "goal/goal_outputs.h"
 #include "goal/goal_stage.h"
 #include "goal/matrix_text.h"
 #include "goal/ply_io.h"
@@ -381,9 +382,19 @@ TEST(GoalStage, SevenRlbenchTasksFromTheSharedDataAlone) {
     const double from_err = (g.initial_centroid - e->from).norm(), to_err = (to - e->to).norm();
     const bool as_checked = from_err < 0.03 && to_err < 0.03;
     std::printf("%-32s filled %.3f  anchor fit %.3f  T_obj fit %.3f (colour %.2f)  rot %.1f deg  t %.3f m  on imagined object %.2f  "
-                "object %.3f m / destination %.3f m from the checked ones%s\n",
+                "object %.3f m / destination %.3f m from the checked ones%s; verdict %s\n",
                 t.task, filled, g.anchor_fit.fitness, g.t_obj_fit.fitness, g.t_obj_fit.color_agreement, rotation_angle(g.t_obj.R) * 180 / M_PI,
-                g.t_obj.t.norm(), frac, from_err, to_err, g.t_obj_warnings.empty() ? "" : "  (T_obj doubtful)");
+                g.t_obj.t.norm(), frac, from_err, to_err, g.t_obj_warnings.empty() ? "" : "  (T_obj doubtful)", verdict_name(g.t_obj_verdict));
+    for (const std::string& why : g.t_obj_reasons) std::printf("    %s\n", why.c_str());
+    for (const std::string& note : g.t_obj_notes) std::printf("    note: %s\n", note.c_str());
+    // The goal stage's doubts always reach the verdict, with their reasons.
+    if (!g.t_obj_warnings.empty()) {
+      EXPECT_NE(g.t_obj_verdict, RegistrationVerdict::kConfident) << t.task;
+    }
+    EXPECT_EQ(g.t_obj_verdict == RegistrationVerdict::kConfident, g.t_obj_reasons.empty()) << t.task;
+    // report.json carries the same verdict.
+    const std::string report = goal_report_json(in, g, GoalProvenance{}, "");
+    EXPECT_NE(report.find(std::string("\"verdict\":\"") + verdict_name(g.t_obj_verdict) + "\""), std::string::npos) << t.task;
     EXPECT_GT(filled, 0.9) << t.task;
     agreeing += frac >= 0.5;
     EXPECT_EQ(!g.t_obj_warnings.empty(), e->doubtful) << t.task;

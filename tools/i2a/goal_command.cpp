@@ -203,11 +203,13 @@ int goal_main(int argc, char** argv) {
 
   std::string consistency;
   if (chunks) {
-    const ConsistencyMonitor monitor(r.t_obj, r.initial_centroid);
+    ConsistencyMonitor monitor(r.t_obj, r.initial_centroid);
+    monitor.set_reference(r.t_obj_verdict, r.t_obj_reasons, r.t_obj_alternatives);
     const ConsistencyReport rep = monitor_chunks(monitor, *chunks, grasp ? &*grasp : nullptr);
     consistency = rep.to_json();
     if (rep.disagreeing > 0) {
-      std::fprintf(stderr, "i2a goal: warning: %d chunk(s) after the grasp disagree with the imagined goal (both tolerances exceeded)\n", rep.disagreeing);
+      std::fprintf(stderr, "i2a goal: warning: %d chunk(s) after the grasp disagree with the imagined goal (both tolerances exceeded)%s\n", rep.disagreeing,
+                   r.t_obj_verdict == RegistrationVerdict::kConfident ? "" : "; T_obj itself is not confident, the disagreement may be its own");
     }
   }
   prov.rgb = opt["--rgb"];
@@ -223,9 +225,14 @@ int goal_main(int argc, char** argv) {
   const std::string report = goal_report_json(in, r, prov, consistency);
   if (Status st = write_goal_outputs(opt["--out"], r, report); !st.is_ok()) return fail(st.message());
 
-  for (const std::string& w : r.t_obj_warnings) std::fprintf(stderr, "i2a goal: warning: T_obj is doubtful: %s\n", w.c_str());
+  if (r.t_obj_verdict != RegistrationVerdict::kConfident) {
+    std::string why;
+    for (const std::string& w : r.t_obj_reasons) why += (why.empty() ? "" : "; ") + w;
+    std::fprintf(stderr, "i2a goal: warning: T_obj is %s: %s\n", verdict_name(r.t_obj_verdict), why.c_str());
+  }
   std::printf("t_obj (centroid convention, world):\n%s", format_matrix4(r.t_obj.matrix()).c_str());
-  std::printf("t_obj fit: inlier fraction %.3f, rmse %.4f m, overlap %.3f\n", r.t_obj_fit.fitness, r.t_obj_fit.rmse, r.t_obj_fit.overlap);
+  std::printf("t_obj fit: inlier fraction %.3f, rmse %.4f m, overlap %.3f; verdict %s\n", r.t_obj_fit.fitness, r.t_obj_fit.rmse, r.t_obj_fit.overlap,
+              verdict_name(r.t_obj_verdict));
   std::printf("estimated: %s%s%s\n", r.anchor_pose_given ? "" : "anchor_pose ", r.action_mask_given ? "" : "action_mask",
               (r.anchor_pose_given && r.action_mask_given) ? "nothing" : "");
   std::printf("wrote %s/{goal_rgb.png, goal_xyz.npy, goal_cloud.ply, t_obj.txt, report.json} (%.2f s)\n", opt["--out"].c_str(), r.seconds_total);
