@@ -35,7 +35,7 @@ add_subdirectory(kernels)
 add_subdirectory(runtime)
 add_subdirectory(goal)
 # Robot-side parts, each a folder of its own; added once it has a CMakeLists.
-foreach(part robot motion safety control)
+foreach(part robot motion safety control world)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${part}/CMakeLists.txt)
     add_subdirectory(${part})
   endif()
