@@ -3,7 +3,8 @@
 // and 0.1 rad of its goal, and the expert driven by it succeeds; the goal
 // stage itself fails on some on_top scenes (the object on the anchor's top is
 // carved away with the anchor's silhouette), so at least 14 of the 16 seeded
-// scenes must come through (all 16 do with the goal stage of this commit).
+// scenes must come through (15 do with the goal stage of this commit:
+// scene 8 is an on_top cylinder it flips).
 #include <gtest/gtest.h>
 
 #include <chrono>
