@@ -18,6 +18,11 @@ std::atomic<size_t> g_large_allocations{0};
 constexpr size_t kLarge = size_t{1} << 20;
 }  // namespace
 
+// The replacement pair is malloc/free by design; GCC, seeing both inlined,
+// reports the free of "new" memory as a mismatch.
+#if defined(__GNUC__) && !defined(__clang__)
+#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
+#endif
 void* operator new(size_t n) {
   if (n >= kLarge) g_large_allocations.fetch_add(1, std::memory_order_relaxed);
   if (void* p = std::malloc(n == 0 ? 1 : n)) return p;
