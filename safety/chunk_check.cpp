@@ -131,7 +131,7 @@ double ChunkChecker::leaf_clearance(int i) const {
   for (auto it = tree.begin_leafs_bbx(lo, hi), end = tree.end_leafs_bbx(); it != end; ++it) {
     if (!tree.isNodeOccupied(*it)) continue;
     const octomap::point3d pc = it.getCoordinate();
-    const Eigen::Vector3d c(pc.x(), pc.y(), pc.z());
+    const Eigen::Vector3d c(static_cast<double>(pc.x()), static_cast<double>(pc.y()), static_cast<double>(pc.z()));
     const double cube = 0.5 * it.getSize() * std::sqrt(3.0);
     double d;
     if (geometry_.is_box(i)) {
