@@ -12,6 +12,10 @@ are bit-exact. `w` is a Weights view; `p` a key prefix ending in '.'.
 - relative_cross_attention: LayerNorm(query + MHA(AdaLN?(query), value)).
 - feedforward: x = AdaLN?(x); LayerNorm(x + Linear2(ReLU(Linear1(x)))).
 - parallel_attention: post-norm language cross-attention (+ optional 4F FFN).
+  Its dropout (official training: 0.1 on the attention probabilities, the
+  attention residual, after the FFN's ReLU and after its second Linear) runs
+  only when the weights view sets `dropout_p`; relative attention and
+  feed-forward layers have none.
 """
 
 from __future__ import annotations
@@ -34,8 +38,16 @@ def linear(x: torch.Tensor, w, p: str) -> torch.Tensor:
     return F.linear(x, w(p + "weight"), w(p + "bias"))
 
 
+def _dropout(x: torch.Tensor, w) -> torch.Tensor:
+    """Dropout of the ParallelAttention layers: only a training view sets
+    `dropout_p` (inference never drops)."""
+    p = float(getattr(w, "dropout_p", 0.0))
+    return F.dropout(x, p, True) if p > 0.0 else x
+
+
 def mha(query: torch.Tensor, key: torch.Tensor, value: torch.Tensor, w, p: str,
-        num_heads: int, rotary: Optional[Tuple[torch.Tensor, torch.Tensor]] = None) -> torch.Tensor:
+        num_heads: int, rotary: Optional[Tuple[torch.Tensor, torch.Tensor]] = None,
+        attn_dropout: bool = False) -> torch.Tensor:
     tgt_len, bsz, embed = query.shape
     head_dim = embed // num_heads
     in_w, in_b = w(p + "in_proj_weight"), w(p + "in_proj_bias")
@@ -57,6 +69,8 @@ def mha(query: torch.Tensor, key: torch.Tensor, value: torch.Tensor, w, p: str,
     k = k.contiguous().view(-1, bsz * num_heads, head_dim).transpose(0, 1)
     v = v.contiguous().view(-1, bsz * num_heads, head_dim).transpose(0, 1)
     weights = F.softmax(torch.bmm(q, k.transpose(1, 2)), dim=-1)
+    if attn_dropout:
+        weights = _dropout(weights, w)
     out = torch.bmm(weights, v)
     out = out.transpose(0, 1).contiguous().view(tgt_len, bsz, embed)
     return F.linear(out, w(p + "out_proj.weight"), w(p + "out_proj.bias"))
@@ -113,9 +127,9 @@ def parallel_attention(seq1, seq2, w, p: str, num_heads: int, apply_ffn: bool,
     """
     q1 = seq1 if seq1_sem_pos is None else seq1 + seq1_sem_pos
     out = mha(q1.transpose(0, 1), seq2.transpose(0, 1), seq2.transpose(0, 1), w,
-              p + "cross_12.", num_heads).transpose(0, 1)
-    seq1 = layer_norm(seq1 + out, w, p + "norm_12.")
+              p + "cross_12.", num_heads, attn_dropout=True).transpose(0, 1)
+    seq1 = layer_norm(seq1 + _dropout(out, w), w, p + "norm_12.")
     if apply_ffn:
-        ffn = linear(F.relu(linear(seq1, w, p + "ffn_12.0.")), w, p + "ffn_12.3.")
-        seq1 = layer_norm(seq1 + ffn, w, p + "norm_122.")
+        ffn = linear(_dropout(F.relu(linear(seq1, w, p + "ffn_12.0.")), w), w, p + "ffn_12.3.")
+        seq1 = layer_norm(seq1 + _dropout(ffn, w), w, p + "norm_122.")
     return seq1

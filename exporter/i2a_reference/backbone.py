@@ -5,7 +5,8 @@ cameras go through the backbone as one batch, like the reference, so the
 convolutions see the same shapes). Every conv is bias-free and followed by
 BatchNorm (eps 1e-5) in a raw checkpoint; in a policy file the BatchNorm is
 folded into a conv with bias. `conv_bn` handles both: a conv that has a
-'.bias' tensor is taken as folded.
+'.bias' tensor is taken as folded. A weights view with `training = True`
+runs BatchNorm on batch statistics (training only; never for inference).
 
 Outputs: res1 (w, H/2), res2 (4w, H/4), res3 (8w, H/8), res4 (16w, H/16),
 res5 (32w, H/32); fpn_res3 (F, H/8, W/8). Only the FPN blocks feeding
@@ -31,8 +32,11 @@ def conv_bn(x: torch.Tensor, w, conv: str, stride: int = 1, padding: int = 0) ->
         return F.conv2d(x, weight, w(conv + "bias"), stride, padding)
     y = F.conv2d(x, weight, None, stride, padding)
     bn = bn_prefix_for_conv(conv + "weight")
+    # A training view (training/i2a_training) sets `training`: batch
+    # statistics and running-statistics updates (momentum 0.1), as the
+    # official model.train() does; inference uses the running statistics.
     return F.batch_norm(y, w(bn + "running_mean"), w(bn + "running_var"), w(bn + "weight"),
-                        w(bn + "bias"), False, 0.1, BN_EPS)
+                        w(bn + "bias"), bool(getattr(w, "training", False)), 0.1, BN_EPS)
 
 
 def bottleneck(x: torch.Tensor, w, p: str, stride: int, has_downsample: bool) -> torch.Tensor:

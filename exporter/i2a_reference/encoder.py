@@ -133,7 +133,7 @@ def encode(w, cfg: PolicyConfig, rgb_obs, pcd, instruction, gripper, gt_matrix,
     npts = ctx_seq.shape[0]
     k = max(npts // cfg.fps_factor, 1)
     inds = torch.from_numpy(farthest_point_sampling(
-        ctx_seq.permute(1, 0, 2).to(torch.float64).numpy(), k, 0))
+        ctx_seq.permute(1, 0, 2).detach().to(torch.float64).numpy(), k, 0))
     record("fps_indices", inds)
     fps_feats = torch.gather(ctx_seq, 0, inds.unsqueeze(-1).expand(-1, -1, f).permute(1, 0, 2))
     fps_pos = torch.gather(ctx_pos, 1, inds.unsqueeze(-1).unsqueeze(-1).expand(-1, -1, f, 2))

@@ -15,7 +15,10 @@ foreach(module
     test_export_errors
     test_export_bounds
     test_export_instructions
-    test_export_verify)
+    test_export_verify
+    test_training_losses
+    test_training_model
+    test_training_export)
   add_test(NAME python.${module}
            COMMAND ${I2A_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/run_unittest.py ${module}
            WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR})
