@@ -67,3 +67,14 @@
 #define I2A_CONV_GEMM_ISA_KERNELS(X)
 #endif
 #define I2A_CONV_GEMM_KERNELS(X) I2A_CONV_GEMM_PORTABLE_KERNELS(X) I2A_CONV_GEMM_ISA_KERNELS(X)
+
+// Column-panel packers of the implicit-GEMM convolution (conv_gemm.h), all
+// giving pack_conv_panel's floats: X(family, function, isa).
+#if defined(__x86_64__)
+#define I2A_CONV_PACK_ISA_KERNELS(X)                                     \
+  X(conv_pack, pack_conv_panel_avx2, ::i2a::kernels::Isa::kAvx2)         \
+  X(conv_pack, pack_conv_panel_avx512, ::i2a::kernels::Isa::kAvx512)
+#else
+#define I2A_CONV_PACK_ISA_KERNELS(X)
+#endif
+#define I2A_CONV_PACK_KERNELS(X) X(conv_pack, pack_conv_panel, ::i2a::kernels::Isa::kScalar) I2A_CONV_PACK_ISA_KERNELS(X)

@@ -48,6 +48,16 @@ inline int64_t conv_panel_floats(int64_t nr) { return kConvKBlock * nr; }
 // Packs cols[k0 .. k0 + kc) x pixels [p0, p0 + nv) into dst (kc x nr,
 // columns nv.. zero): padding taps are exact zeros, as in PyTorch.
 void pack_conv_panel(const ConvGemmArgs& g, int64_t k0, int64_t kc, int64_t p0, int64_t nv, int64_t nr, float* dst);
+// The same floats with masked vector loads (conv_pack_vector.inc), for
+// stride 1 and kernels up to 8 (others fall back to pack_conv_panel); the
+// panel width must be a multiple of the ISA's lanes. Only on CPUs with the
+// ISA (kernel_list.h: I2A_CONV_PACK_KERNELS).
+using ConvPackFn = void (*)(const ConvGemmArgs& g, int64_t k0, int64_t kc, int64_t p0, int64_t nv, int64_t nr,
+                            float* dst);
+void pack_conv_panel_avx2(const ConvGemmArgs& g, int64_t k0, int64_t kc, int64_t p0, int64_t nv, int64_t nr,
+                          float* dst);
+void pack_conv_panel_avx512(const ConvGemmArgs& g, int64_t k0, int64_t kc, int64_t p0, int64_t nv, int64_t nr,
+                            float* dst);
 
 void conv2d_f32_fma_k256_implicit_4x16_scalar(const ConvGemmArgs& args, const ConvRange& range, float* panel);
 void conv2d_f32_fma_k256_implicit_6x16_avx2(const ConvGemmArgs& args, const ConvRange& range, float* panel);

@@ -8,6 +8,7 @@
 #include "kernels/conv2d/conv_gemm.h"
 #include "kernels/gemm/packed_gemm.h"
 #include "kernels/gemm/packed_gemm_driver.inc"
+#include "kernels/conv2d/conv_pack_vector.inc"
 
 namespace i2a::kernels {
 namespace {
@@ -46,7 +47,25 @@ struct Avx2Micro {
   }
 };
 
+struct Avx2Lanes {
+  static constexpr int kLanes = 8;
+  using Vec = __m256;
+  static Vec zero() { return _mm256_setzero_ps(); }
+  // vmaskmovps: masked-off lanes read as 0 and are never accessed.
+  static Vec load_or(Vec acc, const float* p, uint32_t lanes) {
+    const __m256i bit = _mm256_setr_epi32(1, 2, 4, 8, 16, 32, 64, 128);
+    const __m256i on = _mm256_cmpeq_epi32(_mm256_and_si256(_mm256_set1_epi32(static_cast<int>(lanes)), bit), bit);
+    return _mm256_or_ps(acc, _mm256_maskload_ps(p, on));
+  }
+  static void store(float* p, Vec v) { _mm256_storeu_ps(p, v); }
+};
+
 }  // namespace
+
+void pack_conv_panel_avx2(const ConvGemmArgs& g, int64_t k0, int64_t kc, int64_t p0, int64_t nv, int64_t nr,
+                          float* dst) {
+  pack_conv_panel_vector<Avx2Lanes>(g, k0, kc, p0, nv, nr, dst);
+}
 
 void gemm_f32_fma_k256_packed_6x16_avx2(const PackedGemmArgs& args, const GemmRange& range) {
   packed_gemm_driver<Avx2Micro<6, 2>>(args, range);
@@ -57,7 +76,7 @@ void gemm_f32_fma_k256_packed_12x8_avx2(const PackedGemmArgs& args, const GemmRa
 }
 
 void conv2d_f32_fma_k256_implicit_6x16_avx2(const ConvGemmArgs& args, const ConvRange& range, float* panel) {
-  conv_gemm_driver<Avx2Micro<6, 2>>(args, range, panel);
+  conv_gemm_driver<Avx2Micro<6, 2>, &pack_conv_panel_avx2>(args, range, panel);
 }
 
 }  // namespace i2a::kernels

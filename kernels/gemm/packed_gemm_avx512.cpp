@@ -12,6 +12,7 @@
 #include "kernels/conv2d/conv_gemm.h"
 #include "kernels/gemm/packed_gemm.h"
 #include "kernels/gemm/packed_gemm_driver.inc"
+#include "kernels/conv2d/conv_pack_vector.inc"
 
 namespace i2a::kernels {
 namespace {
@@ -50,7 +51,25 @@ struct Avx512Micro {
   }
 };
 
+struct Avx512Lanes {
+  static constexpr int kLanes = 16;
+  using Vec = __m512;
+  static Vec zero() { return _mm512_setzero_ps(); }
+  // A zero-masked load OR-ed in (not a merge into acc): the loads of one
+  // panel row stay independent of each other.
+  static Vec load_or(Vec acc, const float* p, uint32_t lanes) {
+    const __m512 v = _mm512_maskz_loadu_ps(static_cast<__mmask16>(lanes), p);  // vorps needs AVX512DQ
+    return _mm512_castsi512_ps(_mm512_or_si512(_mm512_castps_si512(acc), _mm512_castps_si512(v)));
+  }
+  static void store(float* p, Vec v) { _mm512_storeu_ps(p, v); }
+};
+
 }  // namespace
+
+void pack_conv_panel_avx512(const ConvGemmArgs& g, int64_t k0, int64_t kc, int64_t p0, int64_t nv, int64_t nr,
+                            float* dst) {
+  pack_conv_panel_vector<Avx512Lanes>(g, k0, kc, p0, nv, nr, dst);
+}
 
 void gemm_f32_fma_k256_packed_12x32_avx512(const PackedGemmArgs& args, const GemmRange& range) {
   packed_gemm_driver<Avx512Micro<12, 2>>(args, range);
@@ -61,7 +80,7 @@ void gemm_f32_fma_k256_packed_16x16_avx512(const PackedGemmArgs& args, const Gem
 }
 
 void conv2d_f32_fma_k256_implicit_12x32_avx512(const ConvGemmArgs& args, const ConvRange& range, float* panel) {
-  conv_gemm_driver<Avx512Micro<12, 2>>(args, range, panel);
+  conv_gemm_driver<Avx512Micro<12, 2>, &pack_conv_panel_avx512>(args, range, panel);
 }
 
 }  // namespace i2a::kernels

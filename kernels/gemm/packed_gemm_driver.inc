@@ -102,7 +102,9 @@ void packed_gemm_driver(const i2a::kernels::PackedGemmArgs& g, const i2a::kernel
   }
 }
 
-template <class Micro>
+// Pack: the column-panel packer (pack_conv_panel's signature and floats;
+// the ISA's vector packer where there is one).
+template <class Micro, auto Pack = &i2a::kernels::pack_conv_panel>
 void conv_gemm_driver(const i2a::kernels::ConvGemmArgs& g, const i2a::kernels::ConvRange& r, float* panel) {
   constexpr int MR = Micro::kMR;
   constexpr int NR = Micro::kNR;
@@ -116,7 +118,7 @@ void conv_gemm_driver(const i2a::kernels::ConvGemmArgs& g, const i2a::kernels::C
       const int64_t kc = std::min(kKBlock, K - k0);
       const bool first = k0 == 0;
       const bool relu = g.relu && k0 + kc == K;
-      i2a::kernels::pack_conv_panel(g, k0, kc, p0, nv, NR, panel);
+      Pack(g, k0, kc, p0, nv, NR, panel);
       for (int64_t m0 = r.m_begin; m0 < m_end; m0 += MR) {
         const int rows = static_cast<int>(std::min<int64_t>(MR, m_end - m0));
         const float* start_m = g.bias != nullptr ? g.bias + m0 : nullptr;

@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstring>
 #include <string>
 
 #include "kernels/conv2d/conv_gemm.h"
@@ -101,6 +102,58 @@ TEST(ConvGemm, MatchesIm2colAndContractBitForBit) {
       for (int mode = 0; mode < 3; ++mode) {
         check(v, s, mode >= 1, mode == 2, ++seed, mode == 2);
         if (HasFatalFailure()) return;
+      }
+    }
+  }
+}
+
+struct PackVariant {
+  const char* name;
+  ConvPackFn fn;
+  Isa isa;
+};
+
+const PackVariant kPack[] = {
+#define I2A_ENTRY(family, fn, isa) {#fn, fn, isa},
+    I2A_CONV_PACK_KERNELS(I2A_ENTRY)
+#undef I2A_ENTRY
+};
+
+// Every packer writes pack_conv_panel's floats (bit for bit, NaN and -0.0
+// included) for every panel and k block of each geometry: panels inside
+// one output row, across rows, across many short rows (width 3 < NR), the
+// last partial panel, k blocks starting mid-kernel, padding on every side;
+// cells after the panel untouched.
+TEST(ConvGemm, VectorPackersGiveTheScalarPanels) {
+  const Geometry shapes[] = {
+      {3, 40, 37, 3, 1, 1, 1}, {5, 9, 8, 3, 1, 1, 1},   {2, 7, 3, 3, 1, 1, 1}, {4, 6, 5, 5, 1, 2, 1},
+      {40, 6, 7, 1, 1, 0, 1},  {2, 20, 21, 7, 1, 3, 1}, {3, 17, 19, 3, 2, 1, 1}, {1, 3, 70, 3, 1, 1, 1},
+      {2, 5, 9, 3, 1, 0, 1},   {30, 5, 5, 3, 1, 1, 1}};
+  uint32_t seed = 900;
+  for (const PackVariant& v : kPack) {
+    if (!isa_supported(v.isa)) continue;
+    for (const Geometry& s : shapes) {
+      for (int64_t nr : {16, 32}) {
+        ConvGemmArgs g;
+        g.geo = ConvGeometry{s.cin, s.h, s.w, s.k, s.stride, s.pad};
+        const int64_t K = s.cin * s.k * s.k;
+        const int64_t P = g.geo.out_height() * g.geo.out_width();
+        std::vector<float> x = random_vector(static_cast<size_t>(s.cin * s.h * s.w), ++seed);
+        x[0] = -0.0f;
+        x[x.size() / 2] = std::nanf("");
+        g.x = x.data();
+        for (int64_t p0 = 0; p0 < P; p0 += nr)
+          for (int64_t k0 = 0; k0 < K; k0 += 37) {
+            SCOPED_TRACE(std::string(v.name) + " cin=" + std::to_string(s.cin) + " " + std::to_string(s.h) + "x" +
+                         std::to_string(s.w) + " k=" + std::to_string(s.k) + " s=" + std::to_string(s.stride) +
+                         " pad=" + std::to_string(s.pad) + " nr=" + std::to_string(nr) + " p0=" + std::to_string(p0) +
+                         " k0=" + std::to_string(k0) + " seed=" + std::to_string(seed));
+            const int64_t nv = std::min(nr, P - p0), kc = std::min<int64_t>(37, K - k0);
+            std::vector<float> want(static_cast<size_t>(kc * nr + 5), kGuard), got = want;
+            pack_conv_panel(g, k0, kc, p0, nv, nr, want.data());
+            v.fn(g, k0, kc, p0, nv, nr, got.data());
+            ASSERT_EQ(std::memcmp(want.data(), got.data(), want.size() * sizeof(float)), 0);
+          }
       }
     }
   }
