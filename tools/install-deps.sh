@@ -13,6 +13,8 @@ packages=(
   libgtest-dev libgmock-dev libbenchmark-dev
   # exporter and Python reference (run by /usr/bin/python3)
   python3 python3-numpy python3-torch python3-xxhash
+  # training loss curves (training/; a plain PNG without it)
+  python3-matplotlib
   # optimised BLAS behind torch's libblas.so.3: the official golden data was
   # made with it (bit-exact replay) and it is ~8x faster than netlib's
   libopenblas0-openmp

@@ -9,7 +9,10 @@
   the same seed gives the same tensors;
 - training mode: BatchNorm uses batch statistics and updates the running
   ones; dropout acts in the ParallelAttention layers only, and an eval view
-  of the same tensors is unaffected by both.
+  of the same tensors is unaffected by both;
+- chunks (doc §2.2): frames 5c ... 5c+4, edge masks 1/0/2 and 3 alone,
+  keyframe history clamped at frame 0 across chunk boundaries, and the
+  scale-and-crop augmentation (doc §2.4) on a known image.
 """
 
 import math
@@ -28,6 +31,8 @@ from i2a_reference.backbone import conv_bn  # noqa: E402
 from i2a_reference.config import PolicyConfig  # noqa: E402
 from i2a_reference.layout import checkpoint_layout  # noqa: E402
 from i2a_reference.weights import Weights  # noqa: E402
+from i2a_training.data import (chunk_frames, crop_params, edge_mask,  # noqa: E402
+                               history_indices, scale_and_crop)
 from i2a_training.model import (TrainingWeights, init_state_dict, is_buffer,  # noqa: E402
                                 make_optimizer, make_parameters, optimizer_groups)
 
@@ -133,6 +138,36 @@ class TrainingMode(unittest.TestCase):
         r = "encoder.gripper_context_head.attn_layers.0."
         self.assertTrue(torch.equal(relative_cross_attention(q, v, tr, r, 2),
                                     relative_cross_attention(q, v, Weights(self.params), r, 2)))
+
+
+class Chunks(unittest.TestCase):
+    def test_frames_edges_history(self):
+        self.assertEqual(chunk_frames(6, 0), [0, 1, 2, 3, 4])
+        self.assertEqual(chunk_frames(6, 1), [5])
+        self.assertEqual(edge_mask(5).tolist(), [1, 0, 0, 0, 2])
+        self.assertEqual(edge_mask(2).tolist(), [1, 2])
+        self.assertEqual(edge_mask(1).tolist(), [3])
+        self.assertEqual(history_indices(0, 3), [0, 0, 0])
+        self.assertEqual(history_indices(1, 3), [0, 0, 1])
+        self.assertEqual(history_indices(5, 3), [3, 4, 5])   # crosses the chunk boundary
+
+    def test_scale_and_crop(self):
+        img = torch.arange(16.0).view(1, 1, 4, 4)
+        self.assertTrue(torch.equal(scale_and_crop(img, 1.0, 0, 0), img))
+        up = scale_and_crop(img, 2.0, 1, 2)               # 8x8 nearest, crop at (1, 2)
+        self.assertTrue(torch.equal(up, img.repeat_interleave(2, 2).repeat_interleave(2, 3)[..., 1:5, 2:6]))
+        down = scale_and_crop(img, 0.75, 0, 0)            # 3x3, reflect-padded right/bottom
+        self.assertEqual(tuple(down.shape), (1, 1, 4, 4))
+        self.assertTrue(torch.equal(down[..., 3, :3], down[..., 1, :3]))
+        self.assertTrue(torch.equal(down[..., :3, 3], down[..., :3, 1]))
+        import numpy as np
+        rng = np.random.Generator(np.random.PCG64(0))
+        for _ in range(50):
+            scale, top, left = crop_params(rng, 96, (0.75, 1.25))
+            self.assertTrue(0.75 <= scale <= 1.25)
+            self.assertLessEqual(top, max(int(96 * scale), 96) - 96)
+            self.assertLessEqual(left, max(int(96 * scale), 96) - 96)
+        self.assertIsNone(crop_params(rng, 96, None))
 
 
 if __name__ == "__main__":
