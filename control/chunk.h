@@ -30,6 +30,10 @@ struct GripperAction {
   targets::GripperCommand command;
 };
 
+// The finger opening (m) a gripper command leaves: a move its width, a
+// grasp the object's width, homing fully open, stop where the fingers are.
+double gripper_opening_after(const targets::GripperCommand& command, double opening) noexcept;
+
 struct Chunk {
   static constexpr int kMaxGripperActions = 8;
   uint64_t id = 0;            // > 0, increasing

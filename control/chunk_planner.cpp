@@ -60,7 +60,19 @@ const Chunk* ChunkPlanner::find(uint64_t id) const {
   return nullptr;
 }
 
-Status ChunkPlanner::build(const motion::TrajectorySample& start, uint64_t based_on, int64_t switch_tick,
+double ChunkPlanner::opening_at_switch(const motion::PathTrajectory& base, const Chunk& actions, int64_t base_start_tick,
+                                       int fired, double opening, int64_t switch_tick) {
+  // The loop fires an action on the first tick whose s reaches it; the last
+  // tick the base runs is switch_tick - 1.
+  const double s_last = base.at(static_cast<double>(switch_tick - 1 - base_start_tick) * motion::kTickSeconds).s;
+  for (int i = std::max(fired, 0); i < actions.gripper_count; ++i) {
+    if (actions.gripper[i].at_s <= s_last) opening = gripper_opening_after(actions.gripper[i].command, opening);
+  }
+  return opening;
+}
+
+Status ChunkPlanner::build(const motion::TrajectorySample& start, double start_opening, uint64_t based_on,
+                           int64_t switch_tick,
                            std::span<const JointVector> waypoints, int first_kept,
                            std::span<const std::pair<int, targets::GripperCommand>> gripper, Chunk* out) {
   // Skip waypoints on top of the start (a zero-length first segment).
@@ -85,7 +97,18 @@ Status ChunkPlanner::build(const motion::TrajectorySample& start, uint64_t based
                            std::to_string(lower[j]) + ", " + std::to_string(upper[j]) + "])");
     }
   }
-  if (verifier_ != nullptr) I2A_RETURN_IF_ERROR(verifier_->verify(path).with_context("collision check: "));
+  if (verifier_ != nullptr) {
+    std::array<WaypointGripper, Chunk::kMaxGripperActions> events{};
+    size_t count = 0;
+    for (const auto& [index, command] : gripper) {
+      if (count == events.size()) break;  // refused below
+      events[count++] = WaypointGripper{std::max(index - first_kept, -1), command};
+    }
+    std::stable_sort(events.begin(), events.begin() + static_cast<std::ptrdiff_t>(count),
+                     [](const WaypointGripper& a, const WaypointGripper& b) { return a.waypoint < b.waypoint; });
+    I2A_RETURN_IF_ERROR(verifier_->verify(path, start_opening, std::span<const WaypointGripper>(events.data(), count))
+                            .with_context("collision check: "));
+  }
   I2A_RETURN_IF_ERROR(out->trajectory.plan(path, config_.model, timed.v0, timed.a0, config_.limit_scale));
   out->based_on = based_on;
   out->switch_tick = switch_tick;
@@ -132,9 +155,12 @@ Status ChunkPlanner::submit(std::span<const JointVector> waypoints, int64_t obse
   } else {
     at_switch.q = status.hold_q;
   }
+  const double opening = base != nullptr ? opening_at_switch(base->trajectory, *base, base->switch_tick, status.gripper_fired,
+                                                              status.gripper_opening, switch_tick)
+                                         : status.gripper_opening;
   const int first_kept = first_unpassed_waypoint(observed_q, waypoints, at_switch.q);
   result->dropped_waypoints = first_kept;
-  Status built = build(at_switch, status.active_id, switch_tick, waypoints, first_kept, gripper, slot);
+  Status built = build(at_switch, opening, status.active_id, switch_tick, waypoints, first_kept, gripper, slot);
   result->blended = built.is_ok() && base != nullptr;
   if (!built.is_ok() && built.message() == "nothing left") return Status::ok();  // already there
   bool stop_first = false;
@@ -149,12 +175,20 @@ Status ChunkPlanner::submit(std::span<const JointVector> waypoints, int64_t obse
     motion::TrajectorySample at_end = braked.at(static_cast<double>(std::max(end_tick, switch_tick) - base->switch_tick) *
                                                 motion::kTickSeconds);
     const int kept_at_end = first_unpassed_waypoint(observed_q, waypoints, at_end.q);
-    built = build(at_end, status.active_id, std::max(end_tick, switch_tick), waypoints, kept_at_end, gripper, slot);
+    const int64_t start_tick = std::max(end_tick, switch_tick);
+    const double opening_at_end = opening_at_switch(braked, *base, base->switch_tick, status.gripper_fired,
+                                                    status.gripper_opening, start_tick);
+    built = build(at_end, opening_at_end, status.active_id, start_tick, waypoints, kept_at_end, gripper, slot);
     result->dropped_waypoints = kept_at_end;
     if (!built.is_ok() && built.message() == "nothing left") return Status::ok();
     stop_first = true;
   }
   slot->brake_tick = stop_first ? switch_tick : -1;
+  if (!built.is_ok() && built.message().rfind("collision check: ", 0) == 0) {
+    result->rejected = true;
+    // The running path was checked; its quickest stop stays on it.
+    if (config_.brake_on_rejection && base != nullptr) loop_.request_brake();
+  }
   I2A_RETURN_IF_ERROR(built);
   slot->id = next_id_++;
   // Kept for the report; what was passed is found from the state, not from

@@ -34,10 +34,23 @@
 
 namespace i2a::control {
 
-// The collision check's view: verifies the exact path the loop will follow.
+// A gripper command attached to a waypoint of the path (-1: at its start,
+// before moving: the commands of waypoints dropped as passed).
+struct WaypointGripper {
+  int waypoint = -1;
+  targets::GripperCommand command;
+};
+
+// The collision check's view: verifies the exact path the loop will follow
+// (from the switch state, so the blend from a moving start is part of it),
+// with the finger opening it starts with (what the gripper commands fired
+// before the switch leave, control/chunk.h gripper_opening_after) and the
+// gripper commands along it, in waypoint order. An error rejects the chunk
+// (control/safety_path_verifier.h: the collision check of safety/).
 class PathVerifier {
  public:
-  virtual Status verify(const motion::JointPath& path) = 0;
+  virtual Status verify(const motion::JointPath& path, double start_opening,
+                        std::span<const WaypointGripper> gripper) = 0;
 
  protected:
   ~PathVerifier() = default;
@@ -48,6 +61,9 @@ struct PlannerConfig {
   int64_t lead_ticks = 20;             // switch this far after the status read
   double limit_scale = motion::PathTrajectory::kDefaultLimitScale;
   int64_t publish_timeout_ticks = 1000;  // how long to wait for a free mailbox slot
+  // A chunk the verifier rejects while the arm moves: ask the loop to stop
+  // (its quickest stop on the running, checked path) before submit returns.
+  bool brake_on_rejection = true;
 };
 
 struct SubmitResult {
@@ -55,6 +71,7 @@ struct SubmitResult {
   int64_t switch_tick = 0;
   bool blended = false;     // joined a moving trajectory (false: started at rest)
   bool stop_first = false;  // the running trajectory is stopped first (could not blend)
+  bool rejected = false;    // the verifier refused the chunk (braked if moving and brake_on_rejection)
   int dropped_waypoints = 0;
 };
 
@@ -73,9 +90,13 @@ class ChunkPlanner {
 
  private:
   const Chunk* find(uint64_t id) const;
-  Status build(const motion::TrajectorySample& start, uint64_t based_on, int64_t switch_tick,
+  Status build(const motion::TrajectorySample& start, double start_opening, uint64_t based_on, int64_t switch_tick,
                std::span<const robot::JointVector> waypoints, int first_kept,
                std::span<const std::pair<int, targets::GripperCommand>> gripper, Chunk* out);
+  // The opening when a chunk takes over at switch_tick from `base` (its
+  // actions from `fired` on that the path passes before the switch still fire).
+  static double opening_at_switch(const motion::PathTrajectory& base, const Chunk& actions, int64_t base_start_tick,
+                                  int fired, double opening, int64_t switch_tick);
 
   ControlLoop& loop_;
   PlannerConfig config_;

@@ -17,6 +17,18 @@ bool all_finite(const JointVector& v) {
 }
 }  // namespace
 
+double gripper_opening_after(const targets::GripperCommand& command, double opening) noexcept {
+  using Kind = targets::GripperCommand::Kind;
+  switch (command.kind) {
+    case Kind::kMove:
+    case Kind::kGrasp: return command.width;
+    case Kind::kHoming: return robot::kMaxGripperOpening;
+    case Kind::kNone:
+    case Kind::kStop: break;
+  }
+  return opening;
+}
+
 // Seqlock without fences (TSan models only atomics): the writer marks the
 // sequence odd, stores the fields with release, then marks it even with
 // release; the reader loads the sequence and the fields with acquire and
@@ -31,6 +43,8 @@ LoopStatus ControlLoop::status() const noexcept {
     out.active_id = status_id_.load(std::memory_order_acquire);
     out.active_start_tick = status_start_.load(std::memory_order_acquire);
     out.mode = static_cast<ControlMode>(status_mode_.load(std::memory_order_acquire));
+    out.gripper_opening = status_gripper_opening_.load(std::memory_order_acquire);
+    out.gripper_fired = status_gripper_fired_.load(std::memory_order_acquire);
     for (int j = 0; j < kArmDof; ++j) {
       out.hold_q[j] = status_hold_[j].load(std::memory_order_acquire);
       out.q[j] = status_q_[j].load(std::memory_order_acquire);
@@ -46,6 +60,8 @@ void ControlLoop::publish_status(const JointVector& measured) noexcept {
   status_id_.store(mode_ == ControlMode::kFollow ? active_id_ : 0, std::memory_order_release);
   status_start_.store(active_.switch_tick, std::memory_order_release);
   status_mode_.store(static_cast<uint8_t>(mode_), std::memory_order_release);
+  status_gripper_opening_.store(gripper_opening_, std::memory_order_release);
+  status_gripper_fired_.store(next_gripper_, std::memory_order_release);
   for (int j = 0; j < kArmDof; ++j) {
     status_hold_[j].store(hold_q_[j], std::memory_order_release);
     status_q_[j].store(measured[j], std::memory_order_release);
@@ -104,6 +120,7 @@ void ControlLoop::take_chunks() noexcept {
 
 void ControlLoop::fire_gripper(double s) noexcept {
   while (next_gripper_ < active_.gripper_count && active_.gripper[next_gripper_].at_s <= s) {
+    gripper_opening_ = gripper_opening_after(active_.gripper[next_gripper_].command, gripper_opening_);
     if (targets::GripperCommand* slot = gripper_.begin_write()) {
       *slot = active_.gripper[next_gripper_].command;
       gripper_.publish();
@@ -123,6 +140,7 @@ targets::JointCommand ControlLoop::on_tick(const targets::RobotState& state, int
     active_id_ = 0;
     seen_heartbeat_ = heartbeat_.load(std::memory_order_acquire);
     heartbeat_tick_ = 0;
+    gripper_opening_ = config_.gripper_opening;
     elapsed = 0;
   } else {
     if (elapsed < 1) elapsed = 1;

@@ -35,6 +35,7 @@
 #include "control/spsc_mailbox.h"
 #include "control/tick_log.h"
 #include "motion/rate_limit.h"
+#include "robot/franka_model.h"
 #include "targets/common/robot_target.h"
 
 namespace i2a::control {
@@ -45,6 +46,7 @@ struct LoopConfig {
   robot::RobotModel model = robot::RobotModel::kPanda;
   int64_t heartbeat_timeout_ticks = 300;  // no heartbeat this long while moving: brake
   int64_t rejoin_ticks = 150;             // after missed ticks, back on the trajectory within this
+  double gripper_opening = robot::kMaxGripperOpening;  // m, the fingers' opening when the loop starts
 };
 
 // What the loop runs, as the planner (another thread) reads it.
@@ -55,6 +57,10 @@ struct LoopStatus {
   ControlMode mode = ControlMode::kHold;
   robot::JointVector hold_q{};
   robot::JointVector q{};  // measured at `tick` (the observation's joint state)
+  // The opening the gripper commands fired so far leave (gripper_opening_after),
+  // and how many of the active chunk's actions have fired.
+  double gripper_opening = robot::kMaxGripperOpening;
+  int gripper_fired = 0;
 };
 
 // Counters, written by the loop only (relaxed atomics, read anywhere).
@@ -110,6 +116,7 @@ class ControlLoop final : public targets::TickHandler {
   uint64_t active_id_ = 0;
   uint64_t braked_for_ = 0;  // chunk whose stop-first brake has been applied
   int next_gripper_ = 0;
+  double gripper_opening_ = robot::kMaxGripperOpening;
   robot::JointVector hold_q_{};
   motion::CommandHistory history_;
   // Rejoining the trajectory after missed ticks: the correction's quintic
@@ -127,6 +134,8 @@ class ControlLoop final : public targets::TickHandler {
   std::atomic<int64_t> status_tick_{-1}, status_start_{0};
   std::atomic<uint64_t> status_id_{0};
   std::atomic<uint8_t> status_mode_{0};
+  std::atomic<double> status_gripper_opening_{robot::kMaxGripperOpening};
+  std::atomic<int> status_gripper_fired_{0};
   std::array<std::atomic<double>, robot::kArmDof> status_hold_{}, status_q_{};
 };
 

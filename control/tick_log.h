@@ -5,6 +5,7 @@
 
 #include <array>
 #include <cstdint>
+#include <span>
 #include <string>
 
 #include "common/status.h"
@@ -22,6 +23,12 @@ struct TickRecord {
   robot::JointVector q_c{};  // commanded
   robot::JointVector dq_c{};  // commanded velocity (trajectory)
 };
+
+// Writes `records` (oldest first) as CSV: a comment with `reason` and how
+// many of `total` ticks are kept, a header, one row per tick. After the
+// stop only (allocates, does I/O).
+Status write_tick_csv(const std::string& path, const std::string& reason, std::span<const TickRecord> records,
+                      int64_t total);
 
 class TickLog {
  public:

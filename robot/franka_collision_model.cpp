@@ -102,6 +102,8 @@ bool self_collision_allowed(Body a, Body b) {
   return kAllowed[i][j];
 }
 
+bool held_object_contact_allowed(Body body) { return body >= Body::kLink6; }
+
 namespace {
 
 // Largest distance from the body frame's origin to a point of its volumes;

@@ -58,6 +58,14 @@ BodyPoses body_poses(const LinkFrames& frames, double gripper_opening);
 // which overlap in franka_description's own volumes at the wrist.
 bool self_collision_allowed(Body a, Body b);
 
+// Bodies an object held between the fingers may touch: those that carry it
+// (link6, link7, the hand and the fingers). The hand's second capsule
+// (franka_description's volume for the open fingers' sweep, hand z 0.10)
+// intersects every held object by construction. The collision check tests
+// a held object against every other body (links 0-5); the simulated world
+// does not check it against the robot at all (docs/world.md).
+bool held_object_contact_allowed(Body body);
+
 // An upper bound, valid in every configuration, on the distance from the
 // origin of joint `joint` (1..7; the origin lies on the joint's axis) to any
 // point of `body`'s volumes grown by `margin`: the chain of fixed distances

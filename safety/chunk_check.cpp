@@ -63,10 +63,6 @@ bool finite(const JointVector& v) {
   return true;
 }
 
-double opening_after(const ChunkPose& pose, double current, double open_above) {
-  return pose.openness >= open_above ? robot::kMaxGripperOpening : current;
-}
-
 }  // namespace
 
 Result<ChunkChecker> ChunkChecker::create(const Scene& scene, const CheckOptions& options) {
@@ -260,9 +256,10 @@ ChunkChecker::StateFailure ChunkChecker::check_state(const JointVector& q, doubl
         }
       }
     }
-    // Against the arm itself (not the wrist, hand and fingers that carry it).
+    // Against the arm itself (not the wrist, hand and fingers that carry it,
+    // whose sweep capsule holds it by construction).
     for (int i = 0; i < n; ++i) {
-      if (geometry_.body(i) >= Body::kLink6) continue;
+      if (robot::held_object_contact_allowed(geometry_.body(i))) continue;
       if (aabb_overlap(geometry_.element(i), *held_) && collide(geometry_.element(i), *held_, &where)) {
         return fail(Reason::kSelfCollision, "held_object", ObstacleKind::kBody, robot::body_name(geometry_.body(i)),
                     where);
@@ -297,7 +294,7 @@ double time_at(const motion::JointPath& path, robot::RobotModel model, double s,
 CheckResult ChunkChecker::check(const motion::PathStart& start, double start_opening,
                                 std::span<const ChunkPose> chunk, double start_path_speed,
                                 double start_path_acceleration) {
-  CheckResult r = check_path(start, start_opening, chunk);
+  CheckResult r = check_chunk(start, start_opening, chunk);
   Verdict& v = r.verdict;
   if (!v.accepted && std::isfinite(v.s) && r.path.waypoint_count() > 0) {
     v.t = time_at(r.path, options_.model, v.s, start_path_speed, start_path_acceleration);
@@ -305,8 +302,44 @@ CheckResult ChunkChecker::check(const motion::PathStart& start, double start_ope
   return r;
 }
 
-CheckResult ChunkChecker::check_path(const motion::PathStart& start, double start_opening,
-                                     std::span<const ChunkPose> chunk) {
+Verdict ChunkChecker::check_path(const motion::JointPath& path, const PathGripper& gripper, double start_path_speed,
+                                 double start_path_acceleration) {
+  Verdict v;
+  auto reject = [&](const char* body, int index) {
+    v.accepted = false;
+    v.reason = Reason::kNonFiniteInput;
+    v.body = body;
+    v.chunk_index = index;
+    return v;
+  };
+  const int count = path.waypoint_count();
+  if (count == 0) return reject("path", -1);
+  if (!std::isfinite(gripper.start_opening) || !std::isfinite(start_path_speed) ||
+      !std::isfinite(start_path_acceleration)) {
+    return reject("start_state", -1);
+  }
+  int previous = -1;
+  for (const GripperEvent& e : gripper.events) {
+    const bool width_ok = e.kind == GripperEvent::Kind::kClose ||
+                          (std::isfinite(e.width) && e.width >= 0.0 && e.width <= robot::kMaxGripperOpening);
+    if (e.waypoint < -1 || e.waypoint >= count || e.waypoint < previous || !width_ok) {
+      return reject("gripper_event", std::clamp(e.waypoint, -1, count - 1));
+    }
+    previous = e.waypoint;
+  }
+  std::array<int, motion::JointPath::kMaxWaypoints> index{};
+  for (int k = 0; k < count; ++k) index[k] = k;
+  reset_clearances();
+  check_along(path, gripper.start_opening, gripper.events,
+              std::span<const int>(index.data(), static_cast<size_t>(count)), &v);
+  if (!v.accepted && std::isfinite(v.s)) {
+    v.t = time_at(path, options_.model, v.s, start_path_speed, start_path_acceleration);
+  }
+  return v;
+}
+
+CheckResult ChunkChecker::check_chunk(const motion::PathStart& start, double start_opening,
+                                      std::span<const ChunkPose> chunk) {
   CheckResult r;
   reset_clearances();
   Verdict& v = r.verdict;
@@ -386,12 +419,56 @@ CheckResult ChunkChecker::check_path(const motion::PathStart& start, double star
     ++count;
   }
 
-  // Gripper and held object along the chunk: per waypoint, the opening on
-  // the way there and after arriving.
+  if (count == 0) {
+    // Every pose is the start: check the start state once.
+    const bool holding = scene_->has_held_object() && start_opening < scene_->options().gripper_closed_below;
+    const StateFailure f = check_state(start.q, std::clamp(start_opening, 0.0, robot::kMaxGripperOpening), holding, false);
+    if (f.failed) {
+      v.accepted = false;
+      v.reason = f.reason;
+      v.body = f.body;
+      v.obstacle_kind = f.kind;
+      v.obstacle = f.obstacle;
+      v.where = f.where;
+      v.s = 0.0;
+      v.chunk_index = 0;
+    }
+    v.states_checked = 1;
+    return r;
+  }
+  if (Status st = r.path.build(start, std::span<const JointVector>(waypoints.data(), static_cast<size_t>(count)));
+      !st.is_ok()) {
+    // Validated above; a failure here is a path that cannot be built from
+    // these solutions, never something to move along.
+    return reject(Reason::kUnreachable, r.waypoint_chunk_index[0]);
+  }
+  // The gripper as events on the waypoints: the poses up to waypoint k (and
+  // the repeats of it after) open the fingers once it is reached when any
+  // of them is open.
+  std::array<GripperEvent, motion::JointPath::kMaxWaypoints> events{};
+  int event_count = 0;
+  for (int seg = 0; seg < count; ++seg) {
+    const int first_pose = seg == 0 ? 0 : r.waypoint_chunk_index[seg - 1] + 1;
+    const int last_pose = seg == count - 1 ? static_cast<int>(chunk.size()) - 1 : r.waypoint_chunk_index[seg];
+    bool opens = false;
+    for (int p = first_pose; p <= last_pose; ++p) opens = opens || chunk[static_cast<size_t>(p)].openness >= options_.gripper_open_above;
+    if (opens) events[event_count++] = GripperEvent{seg, GripperEvent::Kind::kOpen, robot::kMaxGripperOpening};
+  }
+  check_along(r.path, start_opening, std::span<const GripperEvent>(events.data(), static_cast<size_t>(event_count)),
+              std::span<const int>(r.waypoint_chunk_index.data(), static_cast<size_t>(count)), &v);
+  return r;
+}
+
+void ChunkChecker::check_along(const motion::JointPath& path, double start_opening,
+                               std::span<const GripperEvent> events, std::span<const int> report_index, Verdict* out) {
+  Verdict& v = *out;
+  const robot::JointLimits& limits = robot::joint_limits(options_.model);
+  const int count = path.waypoint_count();
   const bool held_at_start = scene_->has_held_object() && start_opening < scene_->options().gripper_closed_below;
-  const ChunkPose& last = chunk.back();
-  const bool placing = held_at_start && last.openness >= options_.gripper_open_above;
-  const Eigen::Vector3d last_tcp = last.position;
+  const bool placing = held_at_start && !events.empty() && events.back().waypoint == count - 1 &&
+                       events.back().kind == GripperEvent::Kind::kOpen;
+  const Eigen::Vector3d last_tcp =
+      (scene_->options().base * robot::forward_kinematics(path.position(path.length())).tcp).translation();
 
   double opening = std::clamp(start_opening, 0.0, robot::kMaxGripperOpening);
   bool holding = held_at_start;
@@ -408,87 +485,71 @@ CheckResult ChunkChecker::check_path(const motion::PathStart& start, double star
     v.states_checked = states;
   };
 
-  if (count == 0) {
-    // Every pose is the start: check the start state once.
-    const StateFailure f = check_state(start.q, opening, holding, false);
-    ++states;
-    if (f.failed) {
-      state_failure(f, 0.0, 0);
-      return r;
-    }
-    v.states_checked = states;
-    return r;
-  }
-  if (Status st = r.path.build(start, std::span<const JointVector>(waypoints.data(), static_cast<size_t>(count)));
-      !st.is_ok()) {
-    // Validated above; a failure here is a path that cannot be built from
-    // these solutions, never something to move along.
-    return reject(Reason::kUnreachable, r.waypoint_chunk_index[0]);
-  }
-
   const double margin = options_.margin;
-  // Fingers that open are checked on the way out in steps no larger than the
-  // margin; an object released there stays behind and is no longer carried.
-  auto gripper_actions = [&](int from, int to, const JointVector& q, double s, int index) {
-    for (int p = from; p <= to; ++p) {
-      const ChunkPose& pose = chunk[static_cast<size_t>(p)];
-      const double next = opening_after(pose, opening, options_.gripper_open_above);
-      if (next != opening) {
-        const int steps = static_cast<int>(std::ceil(std::abs(next - opening) / margin));
-        for (int k = 1; k <= steps; ++k) {
-          const double w = opening + (next - opening) * k / steps;
-          reset_clearances();  // the fingers moved: no clearance carries over
-          const StateFailure f = check_state(q, w, false, true);
-          ++states;
-          if (f.failed) {
-            state_failure(f, s, index);
-            return false;
-          }
+  // The events of waypoint k (-1: the start): fingers that open are checked
+  // on the way out in steps no larger than the margin; an object released
+  // there stays behind and is no longer carried.
+  size_t next_event = 0;
+  auto gripper_actions = [&](int waypoint, const JointVector& q, double s, int index) {
+    for (; next_event < events.size() && events[next_event].waypoint == waypoint; ++next_event) {
+      const GripperEvent& e = events[next_event];
+      if (e.kind != GripperEvent::Kind::kOpen || e.width <= opening) continue;
+      const double next = e.width;
+      const int steps = static_cast<int>(std::ceil((next - opening) / margin));
+      for (int k = 1; k <= steps; ++k) {
+        const double w = opening + (next - opening) * k / steps;
+        reset_clearances();  // the fingers moved: no clearance carries over
+        const StateFailure f = check_state(q, w, false, true);
+        ++states;
+        if (f.failed) {
+          state_failure(f, s, index);
+          return false;
         }
-        opening = next;
-        reset_clearances();  // the fingers moved
       }
-      if (pose.openness >= options_.gripper_open_above) holding = false;
+      opening = next;
+      holding = false;
+      reset_clearances();  // the fingers moved
     }
     return true;
   };
+  if (!gripper_actions(-1, path.position(0.0), 0.0, -1)) return;
   for (int seg = 0; seg < count; ++seg) {
-    const int index = r.waypoint_chunk_index[seg];
-    const double s_begin = seg == 0 ? 0.0 : r.path.waypoint_s(seg - 1);
-    const double s_end = r.path.waypoint_s(seg);
+    const int index = report_index[static_cast<size_t>(seg)];
+    const double s_begin = seg == 0 ? 0.0 : path.waypoint_s(seg - 1);
+    const double s_end = path.waypoint_s(seg);
     const bool final_segment = seg == count - 1;
     double s = s_begin;
     bool first = true;
     while (true) {
-      const JointVector q = r.path.position(s);
+      const JointVector q = path.position(s);
       const Eigen::Vector3d tcp = (scene_->options().base * robot::forward_kinematics(q).tcp).translation();
-      const bool allow_contact = placing && final_segment && (tcp - last_tcp).norm() <= options_.place_tolerance;
+      const bool allow_contact = placing && holding && final_segment && (tcp - last_tcp).norm() <= options_.place_tolerance;
       if (!(first && seg > 0)) {  // a segment's first state is the previous one's last
         const StateFailure f = check_state(q, opening, holding, allow_contact);
         ++states;
         if (f.failed) {
           state_failure(f, s, index);
-          return r;
+          return;
         }
       }
       first = false;
       if (s >= s_end) break;
       // The next state: no body point moves more than the margin.
       double step = s_end - s;
-      double speed = max_point_speed(r.path.derivative_bound(s, s + step), holding);
+      double speed = max_point_speed(path.derivative_bound(s, s + step), holding);
       if (speed * step > margin) {
         step = margin / speed;
         // Bounds only shrink with the interval: one refinement, kept if it holds.
-        const double speed2 = max_point_speed(r.path.derivative_bound(s, s + step), holding);
+        const double speed2 = max_point_speed(path.derivative_bound(s, s + step), holding);
         const double step2 = std::min(s_end - s, margin / std::max(speed2, 1e-12));
-        if (step2 > step && max_point_speed(r.path.derivative_bound(s, s + step2), holding) * step2 <= margin) {
+        if (step2 > step && max_point_speed(path.derivative_bound(s, s + step2), holding) * step2 <= margin) {
           step = step2;
         }
       }
-      advance_clearances(r.path.derivative_bound(s, s + step), step);
+      advance_clearances(path.derivative_bound(s, s + step), step);
       // Joint limits over the whole step, not only at its ends.
       JointVector lo, hi;
-      r.path.position_range(s, s + step, &lo, &hi);
+      path.position_range(s, s + step, &lo, &hi);
       for (int j = 0; j < kArmDof; ++j) {
         if (lo[j] < limits.lower[j] || hi[j] > limits.upper[j]) {
           StateFailure f;
@@ -496,18 +557,15 @@ CheckResult ChunkChecker::check_path(const motion::PathStart& start, double star
           f.kind = ObstacleKind::kJointLimit;
           f.obstacle = joint_name(j);
           state_failure(f, s, index);
-          return r;
+          return;
         }
       }
       s = std::min(s_end, s + step);
     }
-    // Arrived: the gripper acts (for this pose and any repeats of it before).
-    const int first_pose = seg == 0 ? 0 : r.waypoint_chunk_index[seg - 1] + 1;
-    const int last_pose = final_segment ? static_cast<int>(chunk.size()) - 1 : index;
-    if (!gripper_actions(first_pose, last_pose, r.path.position(s_end), s_end, index)) return r;
+    // Arrived: the gripper acts.
+    if (!gripper_actions(seg, path.position(s_end), s_end, index)) return;
   }
   v.states_checked = states;
-  return r;
 }
 
 }  // namespace i2a::safety

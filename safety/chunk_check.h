@@ -23,6 +23,21 @@
 // placing chunk: the held object may touch the scene in the states whose TCP
 // is within `place_tolerance` of the last pose.
 //
+// check_path() checks a given JointPath instead (the one the loop's planner
+// built from the running trajectory's state, so a blend from a moving start
+// is what is checked), with the gripper's events attached to its waypoints;
+// check() builds its path from the chunk's poses and runs the same
+// densification and per-state checks (one implementation, check_along).
+//
+// The held object and the hand: franka_description's second hand capsule
+// (hand z 0.10, along y) covers the open fingers' sweep, so it intersects
+// every object held between the fingers. The held object is carried by the
+// wrist, the hand and the fingers and is never checked against them (an
+// allowed pair, robot::held_object_contact_allowed); it is checked against
+// links 0-5. Unlike the simulated world (docs/world.md "Contacts"), the
+// check keeps that capsule against the scene while holding: it proves the
+// volume free, a superset of the closed fingers.
+//
 // Not used: fcl::continuousCollide (its conservative advancement does not
 // support octrees and reports no collision; its naive mode checks ten
 // samples). Octree queries: an element whose clearance (a lower bound from
@@ -34,6 +49,7 @@
 #pragma once
 
 #include <array>
+#include <cstdint>
 #include <memory>
 #include <span>
 
@@ -41,6 +57,7 @@
 
 #include "motion/joint_path.h"
 #include "robot/franka_collision_model.h"
+#include "robot/franka_model.h"
 #include "safety/inverse_kinematics.h"
 #include "safety/robot_geometry.h"
 #include "safety/scene.h"
@@ -52,6 +69,31 @@ struct ChunkPose {
   Eigen::Vector3d position;         // TCP, scene frame
   Eigen::Vector4d quaternion_xyzw;  // not necessarily normalised
   double openness = 1.0;            // 1 open, 0 closed
+};
+
+// What the gripper does along a given joint path (check_path), attached to
+// the path's waypoints.
+//   kOpen: the fingers open to `width` (checked on the way out in steps of
+//     at most the margin) once the waypoint is reached; a held object is
+//     released there. A width at or below the current opening changes
+//     nothing (the fingers close onto what they hold, as kClose).
+//   kClose: a closing gripper stops on the object: the opening is kept. A
+//     grasp inside a path carries the new object only from the next path.
+struct GripperEvent {
+  enum class Kind : uint8_t { kOpen, kClose };
+  int waypoint = 0;  // -1: at the start, before moving; k: once waypoint k (0-based) is reached
+  Kind kind = Kind::kOpen;
+  double width = robot::kMaxGripperOpening;  // kOpen: metres, in [0, kMaxGripperOpening]
+};
+
+// The gripper along a path: the measured opening at its start (below the
+// scene's gripper_closed_below with a held object in the scene: holding it)
+// and the events in waypoint order. Holding at the start and opening at the
+// last waypoint makes it a placing path (the held object may touch the
+// scene within place_tolerance of the path's end).
+struct PathGripper {
+  double start_opening = robot::kMaxGripperOpening;
+  std::span<const GripperEvent> events;
 };
 
 struct CheckOptions {
@@ -82,6 +124,14 @@ class ChunkChecker {
   CheckResult check(const motion::PathStart& start, double start_opening, std::span<const ChunkPose> chunk,
                     double start_path_speed = 0.0, double start_path_acceleration = 0.0);
 
+  // The collision check of a given path (built elsewhere, e.g. by the
+  // loop's planner from a moving start), with the gripper's events.
+  // verdict.chunk_index is the waypoint index (-1: the start). Bad events
+  // (waypoint out of range or out of order, non-finite or out-of-range
+  // width) and an empty path are rejected as non_finite_input.
+  Verdict check_path(const motion::JointPath& path, const PathGripper& gripper, double start_path_speed = 0.0,
+                     double start_path_acceleration = 0.0);
+
   const CheckOptions& options() const { return options_; }
 
  private:
@@ -95,7 +145,12 @@ class ChunkChecker {
     const char* obstacle = "";
     Eigen::Vector3d where = Eigen::Vector3d::Constant(std::nan(""));
   };
-  CheckResult check_path(const motion::PathStart& start, double start_opening, std::span<const ChunkPose> chunk);
+  CheckResult check_chunk(const motion::PathStart& start, double start_opening, std::span<const ChunkPose> chunk);
+  // The densified check of `path` (shared by check and check_path);
+  // `report_index[k]` is what a failure on the way to waypoint k reports
+  // as chunk_index. Fills v (states_checked, or the first failure).
+  void check_along(const motion::JointPath& path, double start_opening, std::span<const GripperEvent> events,
+                   std::span<const int> report_index, Verdict* v);
   StateFailure check_state(const robot::JointVector& q, double opening, bool holding, bool allow_held_contact);
   double max_point_speed(const robot::JointVector& derivative_bound, bool holding) const;
 

@@ -15,3 +15,7 @@ i2a_add_gtest(control_rt_bench_cli_test
   SOURCES rt_bench_cli_test.cpp
   LIBS)
 add_dependencies(control_rt_bench_cli_test i2a)
+# The planner with the real collision check (control/safety_path_verifier.h).
+i2a_add_gtest(control_verified_chunk_test
+  SOURCES verified_chunk_test.cpp
+  LIBS i2a_control_safety i2a_target_sim)

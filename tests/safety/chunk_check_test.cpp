@@ -277,7 +277,6 @@ TEST(ChunkCheck, MarginOutOfRangeIsAnError) {
   o.margin = std::nan("");
   EXPECT_FALSE(ChunkChecker::create(scene, o).is_ok());
 }
-
 }  // namespace
 }  // namespace i2a::safety
 
@@ -319,6 +318,68 @@ TEST(ChunkCheck, MovingStartBlendIsPartOfTheCheckedPath) {
   ASSERT_FALSE(r.verdict.accepted) << "lowest TCP z " << lowest;
   EXPECT_EQ(r.verdict.reason, Reason::kCollision) << verdict_summary(r.verdict);
   EXPECT_EQ(r.verdict.chunk_index, 0);
+}
+
+// check_path runs the same densification and per-state checks on a given
+// path: on the path check() built from a chunk it gives the same verdict.
+TEST(ChunkCheck, CheckPathOfTheBuiltPathGivesTheSameVerdict) {
+  std::vector<Eigen::Vector3d> cloud;
+  add_table(&cloud);
+  add_box(&cloud, Eigen::Vector3d(0.35, 0.0, 0.80), Eigen::Vector3d(0.1, 0.1, 0.1));  // top at 0.85
+  const Scene scene = Scene::build(cloud, robot::kReadyPose, 0.08, test_scene_options()).value();
+  ChunkChecker checker = ChunkChecker::create(scene, CheckOptions{}).value();
+  const std::vector<std::vector<ChunkPose>> chunks = {
+      {down_pose(0.25, -0.2, 1.0), down_pose(0.45, -0.2, 1.0)},  // free
+      {down_pose(0.35, -0.2, 0.88), down_pose(0.35, 0.2, 0.88)},  // through the box top
+      {down_pose(0.30, 0.1, 0.95), down_pose(0.30, 0.1, 0.70)},  // into the table
+  };
+  int rejected = 0;
+  for (size_t i = 0; i < chunks.size(); ++i) {
+    SCOPED_TRACE("chunk " + std::to_string(i));
+    const CheckResult r = checker.check(at_rest(robot::kReadyPose), 0.08, chunks[i]);
+    ASSERT_GT(r.path.waypoint_count(), 0);
+    const Verdict v = checker.check_path(r.path, PathGripper{0.08, {}});
+    EXPECT_EQ(v.accepted, r.verdict.accepted) << verdict_summary(v);
+    EXPECT_EQ(v.reason, r.verdict.reason);
+    EXPECT_STREQ(v.body, r.verdict.body);
+    if (!v.accepted) {
+      EXPECT_EQ(v.s, r.verdict.s);
+      EXPECT_EQ(r.waypoint_chunk_index[static_cast<size_t>(v.chunk_index)], r.verdict.chunk_index);
+      ++rejected;
+    } else {
+      EXPECT_EQ(v.states_checked, r.verdict.states_checked);
+    }
+  }
+  EXPECT_EQ(rejected, 2);
+}
+
+TEST(ChunkCheck, CheckPathRefusesBadGripperEventsAndAnEmptyPath) {
+  std::vector<Eigen::Vector3d> cloud;
+  add_table(&cloud);
+  const Scene scene = Scene::build(cloud, robot::kReadyPose, 0.08, test_scene_options()).value();
+  ChunkChecker checker = ChunkChecker::create(scene, CheckOptions{}).value();
+  const CheckResult r =
+      checker.check(at_rest(robot::kReadyPose), 0.08, std::vector<ChunkPose>{down_pose(0.3, 0.0, 1.1), down_pose(0.3, 0.1, 1.1)});
+  ASSERT_TRUE(r.verdict.accepted);
+  const int n = r.path.waypoint_count();
+  using Kind = GripperEvent::Kind;
+  const std::vector<std::vector<GripperEvent>> bad = {
+      {{n, Kind::kOpen, 0.08}},                       // past the last waypoint
+      {{-2, Kind::kClose, 0.0}},                      // before the start
+      {{1, Kind::kOpen, 0.08}, {0, Kind::kOpen, 0.08}},  // out of order
+      {{0, Kind::kOpen, std::nan("")}},               // NaN width
+      {{0, Kind::kOpen, 0.2}},                        // wider than the gripper
+  };
+  for (const auto& events : bad) {
+    const Verdict v = checker.check_path(r.path, PathGripper{0.04, events});
+    EXPECT_FALSE(v.accepted);
+    EXPECT_EQ(v.reason, Reason::kNonFiniteInput);
+    EXPECT_STREQ(v.body, "gripper_event");
+  }
+  const std::vector<GripperEvent> good = {{-1, Kind::kOpen, 0.08}, {0, Kind::kClose, 0.0}, {n - 1, Kind::kOpen, 0.06}};
+  EXPECT_TRUE(checker.check_path(r.path, PathGripper{0.04, good}).accepted);
+  EXPECT_FALSE(checker.check_path(r.path, PathGripper{std::nan(""), {}}).accepted);
+  EXPECT_FALSE(checker.check_path(motion::JointPath{}, PathGripper{}).accepted);
 }
 
 }  // namespace

@@ -1,6 +1,7 @@
 // The held object: found between the closed fingers (or given), carried
 // with the hand, checked against the scene, never an obstacle itself, and
 // allowed to touch the destination at the end of a placing chunk.
+#include <algorithm>
 #include <memory>
 #include <vector>
 
@@ -129,6 +130,74 @@ TEST(HeldObject, PlacingContactAtTheEndIsAllowed) {
   chunk.back() = down_pose(0.35, 0.25, 0.89, 1.0);
   const CheckResult deep = s.checker->check(at_rest(grasp_state()), kOpening, chunk);
   EXPECT_FALSE(deep.verdict.accepted);
+}
+
+// The hand's second capsule (franka_description's volume for the open
+// fingers' sweep) intersects a held object by construction. The held object
+// is an allowed pair with the wrist, the hand and the fingers (the world
+// leaves that capsule out for it, docs/world.md) and is checked against
+// links 0-5 only. A given object (the goal stage's mask) keeps its points
+// inside the capsule, and carrying it is accepted; the object found between
+// the fingers grows only through points outside the arm's volumes, so its
+// part inside the capsule is the hand's (checked against the scene with it).
+TEST(HeldObject, TheHandsFingerSweepCapsuleHoldsTheObjectAndIsAnAllowedPair) {
+  const robot::Capsule* sweep = nullptr;
+  for (const robot::Capsule& c : robot::arm_capsules()) {
+    if (c.body == robot::Body::kHand && c.a.z() > 0.08) sweep = &c;
+  }
+  ASSERT_NE(sweep, nullptr);
+  auto inside_sweep = [&](const Scene& scene) {
+    int inside = 0;
+    for (const Eigen::Vector3d& p : scene.held_points_in_hand()) {
+      const Eigen::Vector3d ab = sweep->b - sweep->a;
+      const double t = std::clamp((p - sweep->a).dot(ab) / ab.squaredNorm(), 0.0, 1.0);
+      if ((p - (sweep->a + t * ab)).norm() < sweep->radius) ++inside;
+    }
+    return inside;
+  };
+  HeldSetup given = setup({}, HeldObjectSource::kGiven);
+  ASSERT_TRUE(given.scene->has_held_object());
+  EXPECT_GT(inside_sweep(*given.scene), 50) << "held points inside the hand's finger-sweep capsule";
+  const CheckResult carried = given.checker->check(at_rest(grasp_state()), kOpening, lift_and_move());
+  EXPECT_TRUE(carried.verdict.accepted) << verdict_summary(carried.verdict);
+  HeldSetup found = setup({}, HeldObjectSource::kBetweenFingers);
+  ASSERT_TRUE(found.scene->has_held_object());
+  EXPECT_EQ(inside_sweep(*found.scene), 0);
+  for (int b = 0; b < robot::kBodyCount; ++b) {
+    const auto body = static_cast<robot::Body>(b);
+    EXPECT_EQ(robot::held_object_contact_allowed(body), body >= robot::Body::kLink6) << robot::body_name(body);
+  }
+}
+
+// check_path: the same placing rule on a given path with the gripper's
+// events: opening at the last waypoint while holding is a placing path.
+TEST(HeldObject, PlacingThroughCheckPathFollowsTheEvents) {
+  std::vector<Eigen::Vector3d> cloud;
+  add_box(&cloud, Eigen::Vector3d(0.35, 0.25, 0.805), Eigen::Vector3d(0.1, 0.1, 0.11));  // top at 0.86
+  HeldSetup s = setup(cloud, HeldObjectSource::kBetweenFingers);
+  const std::vector<ChunkPose> chunk = {down_pose(0.35, 0.0, 1.0, 0.0), down_pose(0.35, 0.25, 1.0, 0.0),
+                                        down_pose(0.35, 0.25, 0.96, 0.0), down_pose(0.35, 0.25, 0.94, 1.0)};
+  const CheckResult placed = s.checker->check(at_rest(grasp_state()), kOpening, chunk);
+  ASSERT_TRUE(placed.verdict.accepted) << verdict_summary(placed.verdict);
+  const int last = placed.path.waypoint_count() - 1;
+  const GripperEvent open_at_end{last, GripperEvent::Kind::kOpen, robot::kMaxGripperOpening};
+  const Verdict v = s.checker->check_path(placed.path, PathGripper{kOpening, std::span<const GripperEvent>(&open_at_end, 1)});
+  EXPECT_TRUE(v.accepted) << verdict_summary(v);
+  EXPECT_EQ(v.states_checked, placed.verdict.states_checked);
+  // Closing instead (or no event) is not placing: the contact is a collision.
+  const GripperEvent close_at_end{last, GripperEvent::Kind::kClose, 0.0};
+  const Verdict pressed =
+      s.checker->check_path(placed.path, PathGripper{kOpening, std::span<const GripperEvent>(&close_at_end, 1)});
+  ASSERT_FALSE(pressed.accepted);
+  EXPECT_STREQ(pressed.body, "held_object");
+  EXPECT_EQ(pressed.chunk_index, last);
+  EXPECT_FALSE(s.checker->check_path(placed.path, PathGripper{kOpening, {}}).accepted);
+  // Opening early (at the first waypoint) releases the object there: the
+  // rest is an empty hand, which clears the box.
+  const GripperEvent open_early{0, GripperEvent::Kind::kOpen, robot::kMaxGripperOpening};
+  const Verdict released =
+      s.checker->check_path(placed.path, PathGripper{kOpening, std::span<const GripperEvent>(&open_early, 1)});
+  EXPECT_TRUE(released.accepted) << verdict_summary(released);
 }
 
 }  // namespace
