@@ -72,11 +72,11 @@ void pack_conv_panel_avx512(const ConvGemmArgs& g, int64_t k0, int64_t kc, int64
 }
 
 void gemm_f32_fma_k256_packed_12x32_avx512(const PackedGemmArgs& args, const GemmRange& range) {
-  packed_gemm_driver<Avx512Micro<12, 2>>(args, range);
+  packed_gemm_driver<Avx512Micro<12, 2>, 0>(args, range);
 }
 
 void gemm_f32_fma_k256_packed_16x16_avx512(const PackedGemmArgs& args, const GemmRange& range) {
-  packed_gemm_driver<Avx512Micro<16, 1>>(args, range);
+  packed_gemm_driver<Avx512Micro<16, 1>, 3>(args, range);
 }
 
 void conv2d_f32_fma_k256_implicit_12x32_avx512(const ConvGemmArgs& args, const ConvRange& range, float* panel) {

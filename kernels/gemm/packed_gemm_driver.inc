@@ -4,7 +4,8 @@
 //
 // Loop nest: k block (kKBlock = 256, the contract's block, so the
 // micro-kernel's zero-started register accumulator IS the block sum) -> row
-// tile (MR, A packed into a k-major tile once) -> column panel (NR). The first block stores start + acc (start =
+// tile (MR; A packed into a k-major tile once, or read in place: kPackAMinPanels) -> column panel (NR).
+// The first block stores start + acc (start =
 // bias or 0), later ones C + acc, the last applies ReLU. Partial panels go
 // through a local NR-wide tile; partial row tiles use a smaller MR.
 //
@@ -57,7 +58,14 @@ inline void run_tile(int rows, int64_t nv, int64_t kc, const float* a, int64_t l
   for (int i = 0; i < rows; ++i) std::memcpy(c + i * ldc, c_tmp + i * NR, bytes);
 }
 
-template <class Micro>
+// kPackAMinPanels: A's row tile is packed k-major when the range has at
+// least that many column panels to amortise the copy over (0: never, the
+// micro-kernel broadcasts from A's rows in place). Measured with
+// bench_gemm_kernels (CPU time, docs/kernels.md): the AVX-512 12 x 32 tile is
+// faster from A in place at every model shape; the 16 x 16 tile spills its
+// 16 row pointers, so packing pays from a few panels on, but on one panel
+// (attention values, N = 15) the copy costs as much as the FMAs.
+template <class Micro, int kPackAMinPanels = 1>
 void packed_gemm_driver(const i2a::kernels::PackedGemmArgs& g, const i2a::kernels::GemmRange& r) {
   constexpr int MR = Micro::kMR;
   constexpr int NR = Micro::kNR;
@@ -75,6 +83,8 @@ void packed_gemm_driver(const i2a::kernels::PackedGemmArgs& g, const i2a::kernel
   // so the micro-kernel broadcasts from one pointer) -> column panel.
   alignas(64) float start_tmp[NR];
   alignas(64) float a_tile[MR * kKBlock];
+  const int64_t panels = (n_end - r.n_begin + NR - 1) / NR;
+  const bool pack_a = kPackAMinPanels > 0 && panels >= kPackAMinPanels;
   for (int64_t k0 = 0; k0 < g.K; k0 += kKBlock) {
     const int64_t kc = std::min(kKBlock, g.K - k0);
     const bool first = k0 == 0;
@@ -82,8 +92,9 @@ void packed_gemm_driver(const i2a::kernels::PackedGemmArgs& g, const i2a::kernel
     for (int64_t m0 = r.m_begin; m0 < m_end; m0 += MR) {
       const int rows = static_cast<int>(std::min<int64_t>(MR, m_end - m0));
       const float* a = g.a + m0 * g.lda + k0;
-      for (int i = 0; i < rows; ++i)
-        for (int64_t k = 0; k < kc; ++k) a_tile[k * MR + i] = a[i * g.lda + k];
+      if (pack_a)
+        for (int i = 0; i < rows; ++i)
+          for (int64_t k = 0; k < kc; ++k) a_tile[k * MR + i] = a[i * g.lda + k];
       for (int64_t n0 = r.n_begin; n0 < n_end; n0 += NR) {
         const int64_t nv = std::min<int64_t>(NR, n_end - n0);
         const float* start = nullptr;
@@ -95,8 +106,12 @@ void packed_gemm_driver(const i2a::kernels::PackedGemmArgs& g, const i2a::kernel
             start = start_tmp;
           }
         }
-        run_tile<Micro, true>(rows, nv, kc, a_tile, MR, g.bp + n0 * g.K + k0 * NR, g.c + m0 * g.ldc + n0, g.ldc,
-                              start, nullptr, first, relu);
+        if (pack_a)
+          run_tile<Micro, true>(rows, nv, kc, a_tile, MR, g.bp + n0 * g.K + k0 * NR, g.c + m0 * g.ldc + n0, g.ldc,
+                                start, nullptr, first, relu);
+        else
+          run_tile<Micro, false>(rows, nv, kc, a, g.lda, g.bp + n0 * g.K + k0 * NR, g.c + m0 * g.ldc + n0, g.ldc,
+                                 start, nullptr, first, relu);
       }
     }
   }
