@@ -41,6 +41,10 @@ foreach(part robot motion safety control world)
   endif()
 endforeach()
 add_subdirectory(targets)
+# The demo (issue 11): the task end to end on the simulated Franka.
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/demo/CMakeLists.txt)
+  add_subdirectory(demo)
+endif()
 add_subdirectory(tools/i2a)
 
 if(I2A_BUILD_TESTS)

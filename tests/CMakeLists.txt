@@ -24,7 +24,7 @@ function(i2a_add_gtest name)
   gtest_discover_tests(${name} PROPERTIES ENVIRONMENT "I2A_SHARED_DIR=${I2A_SHARED_DIR}" DISCOVERY_TIMEOUT 60)
 endfunction()
 
-foreach(topic common model_format cli exporter python runtime kernels goal robot motion safety control world targets fuzz)
+foreach(topic common model_format cli exporter python runtime kernels goal robot motion safety control world targets demo fuzz)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${topic}/CMakeLists.txt)
     add_subdirectory(${topic})
   endif()

@@ -13,6 +13,7 @@ add_library(i2a_world STATIC
   expert.cpp
   imagined_goal.cpp
   demonstrations.cpp
+  policy_observation.cpp
 )
 target_include_directories(i2a_world PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(i2a_world PUBLIC i2a_common i2a_goal i2a_robot Eigen3::Eigen opencv_core opencv_imgcodecs PRIVATE i2a_warnings)

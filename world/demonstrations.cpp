@@ -12,6 +12,7 @@
 #include "goal/rigid_transform.h"
 #include "robot/franka_model.h"
 #include "world/instructions.h"
+#include "world/policy_observation.h"
 
 namespace i2a::world {
 namespace {
@@ -24,15 +25,6 @@ Status write_text(const std::string& path, const std::string& text) {
   f.close();
   if (!f) return Status::error("cannot write '" + path + "'");
   return Status::ok();
-}
-
-// (H, W, 3) interleaved -> (3, H, W) planes.
-template <typename T, typename U>
-void to_planes(const std::vector<T>& hwc, int size, U* chw) {
-  const size_t n = static_cast<size_t>(size) * size;
-  for (size_t i = 0; i < n; ++i) {
-    for (size_t c = 0; c < 3; ++c) chw[c * n + i] = static_cast<U>(hwc[3 * i + c]);
-  }
 }
 
 Status write_png_rgb(const std::string& path, const uint8_t* rgb, int size) {
@@ -119,8 +111,8 @@ Result<EpisodeSummary> write_episode(const std::string& dir, uint64_t index, con
   const ExecutionResult r = execute_plan(&world, plan.value(), options.expert, options.execution, [&](int k, const WorldSim& w) {
     const RobotDrawing d = w.drawing();
     policy_view.render(w.scene(), &d, &view);
-    to_planes(view.rgb, n, rgb.data() + k * 3 * plane);
-    to_planes(view.xyz, n, xyz.data() + k * 3 * plane);
+    rgb_planes(view, std::span<uint8_t>(rgb).subspan(static_cast<size_t>(k) * 3 * plane, 3 * plane));
+    xyz_planes(view, std::span<float>(xyz).subspan(static_cast<size_t>(k) * 3 * plane, 3 * plane));
     if (k == 0) (void)write_png_rgb(dir + "/front_rgb_0.png", view.rgb.data(), n);
   });
   summary.final_error = r.final_error;
@@ -150,14 +142,7 @@ Result<EpisodeSummary> write_episode(const std::string& dir, uint64_t index, con
   I2A_RETURN_IF_ERROR(write_npy(dir + "/trajectory_length.npy", NpyDtype::kI64, {K}, lengths.data()));
   // The goal camera: the goal stage's images at the policy's size.
   std::vector<float> goal_rgb(3 * plane), goal_xyz(3 * plane);
-  for (size_t i = 0; i < plane; ++i) {
-    const cv::Vec3b c = g.goal_image.rgb.at<cv::Vec3b>(static_cast<int>(i));
-    const cv::Vec3f p = g.goal_image.xyz.at<cv::Vec3f>(static_cast<int>(i));
-    for (size_t ch = 0; ch < 3; ++ch) {
-      goal_rgb[ch * plane + i] = static_cast<float>(c[static_cast<int>(ch)]) / 255.0f;
-      goal_xyz[ch * plane + i] = p[static_cast<int>(ch)];
-    }
-  }
+  goal_planes(g.goal_image, n, goal_rgb, goal_xyz);
   I2A_RETURN_IF_ERROR(write_npy(dir + "/goal_rgb.npy", NpyDtype::kF32, {3, n, n}, goal_rgb.data()));
   I2A_RETURN_IF_ERROR(write_npy(dir + "/goal_xyz.npy", NpyDtype::kF32, {3, n, n}, goal_xyz.data()));
   I2A_RETURN_IF_ERROR(write_png_rgb(dir + "/goal_rgb.png", g.goal_image.rgb.data, n));

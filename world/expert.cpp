@@ -198,7 +198,7 @@ ExecutionResult execute_plan(WorldSim* world, const ExpertPlan& plan, const Expe
   ExecutionResult r;
   const Eigen::Isometry3d base_inv = robot_base_pose().inverse();
   double gripper_target = world->opening() > 0.5 * robot::kMaxGripperOpening ? robot::kMaxGripperOpening : 0.0;
-  const auto state = [&]() { return Keypose::from(world->tcp(), gripper_target > 0.0 ? 1.0 : 0.0); };
+  const auto state = [&]() { return Keypose::from(world->tcp(), gripper_target > 0.0 ? 1.0 : 0.0); };  // = gripper_state()
   robot::JointVector q = world->q();
   for (int k = 0; k < kKeyposeCount; ++k) {
     r.frame_states.push_back(state());

@@ -22,3 +22,7 @@ target_link_libraries(i2a PRIVATE i2a_control i2a_target_sim)
 
 # Inference benchmark per stage (runtime/, kernels/): i2a bench.
 target_sources(i2a PRIVATE bench_command.cpp)
+
+# The demo on the simulated Franka and its flight-recorder replay (demo/): i2a demo, i2a replay.
+target_sources(i2a PRIVATE demo_command.cpp replay_command.cpp)
+target_link_libraries(i2a PRIVATE i2a_demo)

@@ -13,5 +13,7 @@ int register_main(int argc, char** argv);  // i2a register --source A.ply --targ
 int check_main(int argc, char** argv);     // i2a check --scene CLOUD --q0 Q.txt --chunk CHUNK.npy [...]
 int rt_bench_main(int argc, char** argv);  // i2a rt-bench --duration S [--load] [--json FILE]
 int bench_main(int argc, char** argv);     // i2a bench [--policy POLICY] [--threads 1|2] [--json FILE]
+int demo_main(int argc, char** argv);      // i2a demo [--out DIR] [--episodes N] [--scene generated|rlbench] [...]
+int replay_main(int argc, char** argv);    // i2a replay LOG: re-run a flight-recorder log, bit for bit
 
 }  // namespace i2a::cli

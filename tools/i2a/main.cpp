@@ -20,6 +20,8 @@ constexpr Command kCommands[] = {
     {"check", i2a::cli::check_main, "collision-check an action chunk against a scene before it moves"},
     {"rt-bench", i2a::cli::rt_bench_main, "1 kHz loop wake-up latency next to cyclictest, with inference on the other core"},
     {"bench", i2a::cli::bench_main, "per-stage inference timing, GFLOP/s and share of the measured peak"},
+    {"demo", i2a::cli::demo_main, "the task end to end on the simulated Franka: episodes, report, flight logs"},
+    {"replay", i2a::cli::replay_main, "re-run a demo episode's flight log and check it bit for bit"},
 };
 
 void usage() {
