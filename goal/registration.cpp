@@ -10,6 +10,7 @@
 #include <thread>
 
 #include <Eigen/Eigenvalues>
+#include <Eigen/Geometry>
 
 #include "goal/density_filter.h"
 #include "goal/kd_tree.h"
@@ -135,6 +136,7 @@ struct Metrics {
   double fitness = 0.0, rmse = 0.0;
   double color_agreement = 1.0;  // fraction of inliers whose colours match (1 without colours)
   double rank = 0.0;             // what candidates are ranked by
+  double soft = 0.0;             // mean of max(0, 1 - r^2/d^2) over the points (near and alike, with colours)
 };
 
 struct ColorCheck {
@@ -160,18 +162,21 @@ Metrics score(const std::vector<Eigen::Vector3d>& source, const std::vector<size
   nearest_all(tree, source, subset, t.R, t.t, threads, &idx, &d2, inlier);
   const double in2 = inlier * inlier;
   size_t count = 0, alike = 0;
-  double sum = 0.0;
+  double sum = 0.0, soft = 0.0;
   for (size_t i = 0; i < d2.size(); ++i) {
     if (d2[i] <= in2) {
       ++count;
       sum += d2[i];
-      if (colors.active() && colors.agree(subset ? (*subset)[i] : i, idx[i])) ++alike;
+      const bool same = colors.active() && colors.agree(subset ? (*subset)[i] : i, idx[i]);
+      if (same) ++alike;
+      if (same || !colors.active()) soft += 1.0 - d2[i] / in2;
     }
   }
   Metrics m;
   const double n = static_cast<double>(std::max<size_t>(d2.size(), 1));
   m.fitness = static_cast<double>(count) / n;
   m.rmse = count ? std::sqrt(sum / static_cast<double>(count)) : 0.0;
+  m.soft = soft / n;
   if (colors.active()) {
     m.color_agreement = count ? static_cast<double>(alike) / static_cast<double>(count) : 0.0;
     m.rank = static_cast<double>(alike) / n;
@@ -262,6 +267,14 @@ Result<RegistrationResult> register_clouds(const std::vector<Eigen::Vector3d>& s
     return Status::error("registration: colours must be given for both clouds, one per point");
   }
   const int threads = std::max(1, options.threads);
+  // The symmetric search's refinements (issue 10; the one-sided search
+  // keeps the settings the goal stage was tuned with): ranks by the soft
+  // score, screening ranked two-sided, every survivor refined exactly, the
+  // symmetry probes, normals from a wider neighbourhood, the both-ways
+  // polish.
+  const bool sym = options.symmetric;
+  const int refine_neighbours = sym ? options.normal_neighbours : 8;
+  const int polish_neighbours = sym ? options.normal_neighbours : 8;
   const double d = options.inlier_distance;
   const double tol2 = options.color_tolerance * options.color_tolerance;
 
@@ -303,9 +316,12 @@ Result<RegistrationResult> register_clouds(const std::vector<Eigen::Vector3d>& s
   // With it, the exact fixed-radius grid every forward score uses (same
   // answers as the tree's bounded queries, several times faster).
   std::unique_ptr<RadiusGrid> scorer_ptr;
+  // And the source's tree, for the both-ways polish.
+  std::unique_ptr<KdTree> src_tree_ptr;
   const auto build_exact = [&] {
     tree_ptr = std::make_unique<KdTree>(tgt);
     scorer_ptr = std::make_unique<RadiusGrid>(tgt, d, tree_ptr.get());
+    if (sym && options.both_ways_polish) src_tree_ptr = std::make_unique<KdTree>(src);
   };
   if (threads >= 2) builder.thread = std::thread(build_exact);
   const NearestGrid grid(tgt, options.grid_cells);
@@ -376,9 +392,26 @@ Result<RegistrationResult> register_clouds(const std::vector<Eigen::Vector3d>& s
   IcpOptions quick = search;
   quick.max_iterations = std::max(1, options.screen_iterations / 2);
   const std::vector<size_t> tiny = pick(std::max<size_t>(options.quick_points, 16));
+  // Screening ranks are two-sided too (symmetric search): a one-sided
+  // share of source points near the target rewards poses that push a
+  // complete source into the target's clutter or past its partial view.
+  std::unique_ptr<NearestGrid> source_grid;
+  if (sym) source_grid = std::make_unique<NearestGrid>(src, options.grid_cells);
+  const double src_grid_inlier = source_grid ? d + source_grid->cell_size() : 0.0;
+  std::vector<size_t> tgt_tiny, tgt_coarse;
+  for (size_t i : stride_subsample(tgt_fine.size(), std::max<size_t>(options.quick_points, 16))) tgt_tiny.push_back(tgt_fine[i]);
+  for (size_t i : stride_subsample(tgt_fine.size(), options.coarse_points)) tgt_coarse.push_back(tgt_fine[i]);
+  const auto screen_score = [&](const std::vector<size_t>& s_sub, const std::vector<size_t>& t_sub, const RigidTransform& t) {
+    Metrics m = score(src, &s_sub, grid, t, grid_inlier, 1, colors);
+    if (source_grid) {
+      const Metrics r = score(tgt, &t_sub, *source_grid, t.inverse(), src_grid_inlier, 1, reverse_colors);
+      m.rank = std::sqrt(std::max(m.rank, 0.0) * std::max(r.rank, 0.0));
+    }
+    return m;
+  };
   parallel_tasks(hyps.size(), threads, [&](size_t h) {
     const IcpResult r = trimmed_icp(src, &tiny, grid, hyps[h], quick);
-    cands[h] = {static_cast<int>(h), r.transform, score(src, &tiny, grid, r.transform, grid_inlier, 1, colors)};
+    cands[h] = {static_cast<int>(h), r.transform, screen_score(tiny, tgt_tiny, r.transform)};
   });
   std::sort(cands.begin(), cands.end(), better);
   const double nms_angle = 10.0 * M_PI / 180.0;
@@ -386,7 +419,7 @@ Result<RegistrationResult> register_clouds(const std::vector<Eigen::Vector3d>& s
   parallel_tasks(cands.size(), threads, [&](size_t h) {
     const IcpResult r = trimmed_icp(src, &coarse, grid, cands[h].t, search);
     cands[h].t = r.transform;
-    cands[h].m = score(src, &coarse, grid, r.transform, grid_inlier, 1, colors);
+    cands[h].m = screen_score(coarse, tgt_coarse, r.transform);
   });
   std::sort(cands.begin(), cands.end(), better);
   keep_distinct(&cands, std::max<size_t>(1, options.keep_hypotheses), nms_angle, 2.0 * grid_inlier, ps.centroid);
@@ -402,7 +435,10 @@ Result<RegistrationResult> register_clouds(const std::vector<Eigen::Vector3d>& s
   const auto two_sided = [&](const std::vector<size_t>& s_sub, const RigidTransform& t) {
     Metrics m = score(src, &s_sub, scorer, t, d, 1, colors);
     const Metrics r = score(tgt, &tgt_mid, near_source, t.inverse(), d, 1, reverse_colors);
-    if (!one_sided) m.rank = std::sqrt(std::max(m.rank, 0.0) * std::max(r.rank, 0.0));
+    // Symmetric: the soft score (nearer counts more), so that a pose a few
+    // degrees off, which still puts a small object within the inlier
+    // distance, ranks below the right one.
+    if (sym) m.rank = std::sqrt(std::max(m.soft, 0.0) * std::max(r.soft, 0.0));
     return m;
   };
 
@@ -417,11 +453,32 @@ Result<RegistrationResult> register_clouds(const std::vector<Eigen::Vector3d>& s
   std::sort(cands.begin(), cands.end(), better);
   keep_distinct(&cands, cands.size(), nms_angle, 2.0 * d, ps.centroid);
 
+  // Symmetry probes: the best pose turned by 90, 180 and 270 deg about each
+  // of the source's principal axes (through its centroid). A near-symmetric
+  // object's twin pose can be lost in the screening (a basin crowded out by
+  // its neighbours); probing it directly means a twin that scores
+  // comparably is either found to be better or reported as an alternative,
+  // never silently missed.
+  if (sym && options.probe_symmetries && !cands.empty()) {
+    const RigidTransform best = cands[0].t;
+    const Eigen::Vector3d c0 = best.apply(ps.centroid);
+    int id = static_cast<int>(hyps.size());
+    for (int k = 0; k < 3; ++k) {
+      for (double deg : {90.0, 180.0, 270.0}) {
+        Candidate p;
+        p.id = id++;
+        p.t.R = best.R * axis_angle(ps.axes.col(k), deg * M_PI / 180.0);
+        p.t.t = c0 - p.t.R * ps.centroid;
+        cands.push_back(p);
+      }
+    }
+  }
+
   // The best few refine against the exact tree (still searching), then the
   // winner is polished with the usual trimming; the distance cap keeps far
   // clutter (and what the other cloud does not show) out of the final
   // steps.
-  const size_t refine_n = std::min(cands.size(), std::max<size_t>(1, options.refine_hypotheses));
+  const size_t refine_n = std::min(cands.size(), std::max<size_t>(1, sym ? cands.size() : options.refine_hypotheses));
   IcpOptions refine = search;
   refine.max_iterations = options.refine_iterations;
   refine.search_bound = 10.0 * d;
@@ -429,7 +486,7 @@ Result<RegistrationResult> register_clouds(const std::vector<Eigen::Vector3d>& s
   // from two threads. A normal is a pure function of its index, so the
   // caches agree and the results do not depend on the thread count.
   parallel_tasks(refine_n, threads, [&](size_t k) {
-    TargetNormals normals(tree);
+    TargetNormals normals(tree, refine_neighbours);
     IcpOptions mine = refine;
     if (options.point_to_plane) mine.normals = &normals;
     const IcpResult r = trimmed_icp(src, &mid, tree, cands[k].t, mine);
@@ -437,18 +494,42 @@ Result<RegistrationResult> register_clouds(const std::vector<Eigen::Vector3d>& s
     cands[k].m = two_sided(mid, cands[k].t);
   });
   std::sort(cands.begin(), cands.begin() + static_cast<std::ptrdiff_t>(refine_n), better);
+  // Refined survivors (and probes) that met at one pose count once.
+  if (sym) keep_distinct(&cands, cands.size(), nms_angle, 2.0 * d, ps.centroid);
   IcpOptions polish = refine;
   polish.max_iterations = options.fine_iterations;
   polish.max_distance = 3.0 * d;
   polish.lambda = options.polish_lambda;
   polish.threads = threads;
-  TargetNormals polish_normals(tree, options.normal_neighbours);
+  TargetNormals polish_normals(tree, polish_neighbours);
   if (options.point_to_plane) polish.normals = &polish_normals;
   const IcpResult polished = trimmed_icp(src, &fine, tree, cands[0].t, polish);
 
   RegistrationResult out;
   out.transform = polished.transform;
   out.transform.R = orthonormalize(out.transform.R);
+  // Both-ways polish (symmetric search): the target polished onto the
+  // source from the same pose. Each one-way polish is biased by what its
+  // own side lacks (a partial view's edge, noisy normals on a small
+  // object); the two biases differ, so their disagreement measures how far
+  // the estimate can be off, and their midpoint cancels the part they share
+  // in opposite signs.
+  if (sym && options.both_ways_polish) {
+    TargetNormals src_normals(*src_tree_ptr, polish_neighbours);
+    const KdTree& src_tree = *src_tree_ptr;
+    IcpOptions back = polish;
+    if (options.point_to_plane) back.normals = &src_normals;
+    const IcpResult rev = trimmed_icp(tgt, &tgt_fine, src_tree, out.transform.inverse(), back);
+    const RigidTransform b = rev.transform.inverse();
+    const Eigen::Vector3d c = ps.centroid;
+    out.both_ways_angle = rotation_angle_between(b.R, out.transform.R);
+    out.both_ways_shift = (b.apply(c) - out.transform.apply(c)).norm();
+    const Eigen::Quaterniond qa(out.transform.R), qb(b.R);
+    RigidTransform mid_pose;
+    mid_pose.R = orthonormalize(qa.slerp(0.5, qb).toRotationMatrix());
+    mid_pose.t = 0.5 * (out.transform.apply(c) + b.apply(c)) - mid_pose.R * c;
+    out.transform = mid_pose;
+  }
   out.hypotheses = static_cast<int>(hyps.size());
   out.chosen_hypothesis = cands[0].id;
   // Final figures over every point of both clouds, clutter included.
@@ -519,10 +600,11 @@ void judge(const RegistrationOptions& options, RegistrationResult* r) {
   char buf[360];
   r->reasons.clear();
   r->verdict = RegistrationVerdict::kConfident;
+  const double comparable = options.symmetric ? options.ambiguous_soft_rank : options.ambiguous_rank;
   for (const RegistrationResult::Alternative& a : r->alternatives) {
-    if (a.relative_rank < options.ambiguous_rank) continue;
+    if (a.relative_rank < comparable) continue;
     std::snprintf(buf, sizeof buf, "ambiguous: a pose %.1f deg away scores %.2f of the best (at least %.2f): the shapes look alike there (a symmetry)",
-                  a.angle * 180.0 / M_PI, a.relative_rank, options.ambiguous_rank);
+                  a.angle * 180.0 / M_PI, a.relative_rank, comparable);
     r->reasons.emplace_back(buf);
     r->verdict = RegistrationVerdict::kAmbiguous;
     break;
@@ -541,7 +623,16 @@ void judge(const RegistrationOptions& options, RegistrationResult* r) {
                   3.0 * options.inlier_distance, 100.0 * r->tightness, options.inlier_distance, 100.0 * options.min_tightness);
     r->reasons.emplace_back(buf);
   }
-  if ((weak || loose) && r->verdict == RegistrationVerdict::kConfident) r->verdict = RegistrationVerdict::kDoubtful;
+  const bool imprecise = options.symmetric && options.both_ways_polish &&
+                         (r->both_ways_angle > options.max_both_ways_angle_deg * M_PI / 180.0 || r->both_ways_shift > options.max_both_ways_shift);
+  if (imprecise) {
+    std::snprintf(buf, sizeof buf,
+                  "doubtful: imprecise, polished each way the estimates differ by %.2f deg and %.2f mm (limits %.2f deg, %.2f mm): the clouds do not "
+                  "pin the pose down that finely",
+                  r->both_ways_angle * 180.0 / M_PI, 1000.0 * r->both_ways_shift, options.max_both_ways_angle_deg, 1000.0 * options.max_both_ways_shift);
+    r->reasons.emplace_back(buf);
+  }
+  if ((weak || loose || imprecise) && r->verdict == RegistrationVerdict::kConfident) r->verdict = RegistrationVerdict::kDoubtful;
 }
 
 }  // namespace i2a::goal

@@ -50,7 +50,7 @@ struct RegistrationOptions {
   int fine_iterations = 20;
   size_t screen_keep = 96;         // kept after the quick first look
   size_t keep_hypotheses = 8;      // continued after screening
-  size_t refine_hypotheses = 2;    // refined against the exact tree (one per thread)
+  size_t refine_hypotheses = 2;    // one-sided search: refined against the exact tree (the symmetric search refines every survivor)
   double min_fraction = 0.25;      // fractional-ICP lower bound
   // Fractional-ICP exponents: a high one while searching (keeps nearly all
   // pairs, which widens the basin of convergence: trimming lets partial
@@ -72,7 +72,19 @@ struct RegistrationOptions {
   // of the median neighbourhood's points is left out of the fitting, in
   // both clouds (density_filter.h).
   double clutter_min_share = 0.1;
-  int normal_neighbours = 8;       // k of the polish's PCA normals
+  // k of the PCA normals of the point-to-plane steps (symmetric search; the
+  // one-sided one uses 8): 8 neighbours of a small object's noisy surface
+  // span about the noise, and their normals biased the polish by 1-4 deg
+  // (issue 10's matrix).
+  int normal_neighbours = 32;
+  // Symmetric search: the best pose turned by 90, 180, 270 deg about each of
+  // the source's principal axes is refined too, so that a near-symmetric
+  // twin the screening lost is found (better) or reported (comparable).
+  bool probe_symmetries = true;
+  // Symmetric search: the target is also polished onto the source from the
+  // same pose; the estimate is the midpoint of the two, their disagreement
+  // a measure of how far it can be off (RegistrationResult::both_ways_*).
+  bool both_ways_polish = true;
   double alternative_angle_deg = 5.0;  // a candidate this far (or 5 inlier distances) from the estimate is an alternative
   bool point_to_plane = true;      // final polish with point-to-plane steps
   std::vector<RigidTransform> initial_guesses;  // extra hypotheses (source -> target)
@@ -87,12 +99,19 @@ struct RegistrationOptions {
   double color_tolerance = 80.0;
   int threads = 1;
   // Verdict (judge()): ambiguous when a distinct alternative ranks at
-  // least ambiguous_rank of the best; doubtful when neither cloud fits the
-  // other by doubtful_fitness, or fewer than min_tightness of the points
-  // within 3 inlier distances of the other cloud are within one.
-  double ambiguous_rank = 0.9;
+  // least ambiguous_rank (ambiguous_soft_rank) of the best; doubtful when
+  // neither cloud fits the other by doubtful_fitness, or fewer than
+  // min_tightness of the points within 3 inlier distances of the other
+  // cloud are within one, or (symmetric) the both-ways polishes disagree.
+  double ambiguous_rank = 0.9;       // one-sided search (ranks: share within the inlier distance)
+  double ambiguous_soft_rank = 0.85; // symmetric search (ranks: soft scores, which spread more)
   double doubtful_fitness = 0.5;
   double min_tightness = 0.8;
+  // Symmetric search: doubtful ("imprecise") when the two one-way polishes
+  // end farther apart than this, in rotation or at the source's centroid
+  // (the accuracy asked of T_obj is 1 deg and 2 mm).
+  double max_both_ways_angle_deg = 1.0;
+  double max_both_ways_shift = 0.0015;  // metres
 
   // Settings for work done once per episode, off the real-time path (the
   // anchor pose, T_obj): a finer grid, more survivors and points than the
@@ -138,6 +157,11 @@ struct RegistrationResult {
   int hypotheses = 0;           // tried
   int chosen_hypothesis = -1;   // index in the order tried (source-side hypotheses first, then target-side ones)
   double color_agreement = 1.0; // fraction of inliers whose colours agree (1 when no colours given)
+  // Both-ways polish: how far the target polished onto the source (from the
+  // same pose) ends from the source polished onto the target, at the
+  // source's centroid: rotation (radians) and shift (metres).
+  double both_ways_angle = 0.0;
+  double both_ways_shift = 0.0;
   double runner_up_fitness = 0.0;      // relative rank score of the best hypothesis ending at a different pose (1 = as good)
   double runner_up_angle = 0.0;        // its rotation distance from the winner, radians
   // Distinct poses the search also converged to (best first, at most 4),

@@ -7,14 +7,15 @@
 //   flagged - ambiguous, doubtful or refused ("no hypothesis fits"),
 //   wrong   - confident and outside 1 deg or 2 mm (must never happen).
 // The issue asks for >= 95 % correct and 0 wrong; both are printed as
-// measured (not met yet: docs/goal.md). Asserted: the directions agree
-// (correct trials within 15 % of a direction's trials of each other, at
-// most 10 % confident and wrong in either), >= 35 % correct, <= 12 %
-// wrong, every flag with its reason.
+// measured (the first is not met: docs/goal.md). Asserted on the full
+// matrix: no trial confident and wrong, the directions agree (correct
+// trials within 15 % of a direction's trials of each other), >= 42 %
+// correct; always: every flag with its reason. I2A_MATRIX_CSV=1 prints
+// one line of figures per trial (for investigating the verdict).
 // The matrix (factor x direction) is printed.
 //
 // Size: 2 trials per factor, direction and cloud (320 registrations of
-// clouds capped at 12k points per side, about 40 s of CPU in Release on 2
+// clouds capped at 12k points per side, about 60 s of CPU in Release on 2
 // threads).
 // Under the sanitizers (10-20x slower) only the synthetic cloud runs, one
 // trial per cell: the memory checks need the code paths, not the
@@ -78,6 +79,10 @@ TEST(RegistrationMatrix, BothDirectionsEveryFactorConfidentOnlyWhenRight) {
   // index) are for investigating; the defaults are what the suite runs.
   int trials = I2A_MATRIX_SANITIZED ? 1 : 2;
   if (const char* e = std::getenv("I2A_MATRIX_TRIALS")) trials = std::max(1, std::atoi(e));
+  // I2A_MATRIX_SEED_BASE draws other cases (a check that the thresholds
+  // were not fitted to the default seeds).
+  uint64_t seed_base = 100000;
+  if (const char* e = std::getenv("I2A_MATRIX_SEED_BASE")) seed_base = std::strtoull(e, nullptr, 10);
   int only_factor = -1;
   if (const char* e = std::getenv("I2A_MATRIX_FACTOR")) only_factor = std::atoi(e);
   std::map<std::string, Cell> by_cloud;
@@ -92,7 +97,7 @@ TEST(RegistrationMatrix, BothDirectionsEveryFactorConfidentOnlyWhenRight) {
     if (only_factor >= 0 && static_cast<size_t>(only_factor) != f) continue;
     for (size_t c = 0; c < all.size(); ++c) {
       for (int k = 0; k < trials; ++k) {
-        const uint64_t seed = 100000 + 1000 * f + 100 * c + static_cast<uint64_t>(k);
+        const uint64_t seed = seed_base + 1000 * f + 100 * c + static_cast<uint64_t>(k);
         const testing::RegistrationCase rc = testing::make_case(all[c].points, seed, factors[f].options);
         for (int dir = 0; dir < 2; ++dir) {
           const testing::Direction d = dir == 0 ? testing::forward(rc) : testing::backward(rc);
@@ -126,6 +131,15 @@ TEST(RegistrationMatrix, BothDirectionsEveryFactorConfidentOnlyWhenRight) {
             ++reasons["refused"];
           }
           const bool right = ea < 1.0 && et < 0.002;
+          if (std::getenv("I2A_MATRIX_CSV") && r.is_ok()) {
+            const RegistrationResult& v = r.value();
+            double truth_alt = -1.0;
+            for (const auto& a : v.alternatives) {
+              if (testing::rotation_error_deg(d, a.transform) < 5.0) { truth_alt = a.relative_rank; break; }
+            }
+            std::printf("CSV %zu %zu %d %d %d %.3f %.2f %.2f %.3f %.3f %.3f %.3f %.3f %.1f %.3f %.3f\n", f, c, k, dir, right ? 1 : 0, rc.size, ea, 1000 * et, v.fitness,
+                        v.reverse_fitness, v.tightness, v.runner_up_fitness, truth_alt, v.runner_up_angle * 180.0 / M_PI, v.both_ways_angle * 180.0 / M_PI, 1000.0 * v.both_ways_shift);
+          }
           Cell& cell = cells[2 * f + static_cast<size_t>(dir)];
           Cell& cl = by_cloud[all[c].name];
           if (confident && right) {
@@ -186,14 +200,14 @@ TEST(RegistrationMatrix, BothDirectionsEveryFactorConfidentOnlyWhenRight) {
   // The floors hold for the full matrix (all eight clouds, 2 cases per
   // cell); a synthetic-only run (no shared data, or the sanitizers) or a
   // narrowed one is too small a sample for them and only prints.
-  const bool full = !testing::rlbench_dir().empty() && !I2A_MATRIX_SANITIZED && only_factor < 0 && trials >= 2;
+  const bool full = !testing::rlbench_dir().empty() && !I2A_MATRIX_SANITIZED && only_factor < 0 && trials >= 2 && seed_base == 100000;
   if (!full) std::printf("partial matrix (synthetic only or narrowed): the floors below are not asserted\n");
   if (full) {
     EXPECT_LE(std::abs(correct_dir[0] - correct_dir[1]), static_cast<int>(0.15 * per_direction) + 1)
         << "registration must not depend on which cloud is the partial or cluttered one";
-    for (int k = 0; k < 2; ++k) EXPECT_LE(wrong_dir[k], static_cast<int>(0.1 * per_direction) + 1) << (k ? "factor in the target" : "factor in the source");
-    EXPECT_GE(sum.correct, static_cast<int>(0.35 * n));
-    EXPECT_LE(sum.wrong, static_cast<int>(0.12 * n));
+    // Measured: 147 correct (77 / 70 by direction), 173 flagged, 0 wrong.
+    EXPECT_EQ(sum.wrong, 0) << "an estimate reported as confident must be within 1 deg and 2 mm";
+    EXPECT_GE(sum.correct, static_cast<int>(0.42 * n));
   }
   EXPECT_EQ(unexplained_flags, 0) << "every ambiguous or doubtful verdict must say why";
 }
