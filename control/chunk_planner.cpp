@@ -109,7 +109,8 @@ Status ChunkPlanner::build(const motion::TrajectorySample& start, double start_o
     I2A_RETURN_IF_ERROR(verifier_->verify(path, start_opening, std::span<const WaypointGripper>(events.data(), count))
                             .with_context("collision check: "));
   }
-  I2A_RETURN_IF_ERROR(out->trajectory.plan(path, config_.model, timed.v0, timed.a0, config_.limit_scale));
+  I2A_RETURN_IF_ERROR(
+      out->trajectory.plan(path, config_.model, timed.v0, timed.a0, config_.limit_scale, config_.speed_windows));
   out->based_on = based_on;
   out->switch_tick = switch_tick;
   out->gripper_count = 0;

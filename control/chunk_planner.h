@@ -64,6 +64,10 @@ struct PlannerConfig {
   // A chunk the verifier rejects while the arm moves: ask the loop to stop
   // (its quickest stop on the running, checked path) before submit returns.
   bool brake_on_rejection = true;
+  // Speed limits per window of each chunk's path (motion/path_trajectory.h;
+  // 1: one limit per chunk). Off by default: in the loop tests faster
+  // chunks blend less often into their successors (docs/control.md).
+  int speed_windows = 1;
 };
 
 struct SubmitResult {

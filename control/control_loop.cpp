@@ -241,7 +241,9 @@ targets::JointCommand ControlLoop::on_tick(const targets::RobotState& state, int
   const bool at_rest = mode_ == ControlMode::kHold ||
                        (mode_ == ControlMode::kFollow &&
                         static_cast<double>(tick_ - active_.switch_tick) * motion::kTickSeconds >= active_.trajectory.duration());
-  command.motion_finished = at_rest && finish_requested_.load(std::memory_order_acquire);
+  // Not while a rejoin correction is still fading out: the command is not
+  // yet the trajectory's (the arm would stop off the goal).
+  command.motion_finished = at_rest && !rejoining_ && finish_requested_.load(std::memory_order_acquire);
   return command;
 }
 

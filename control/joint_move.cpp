@@ -58,8 +58,16 @@ JointMoveReport run_joint_move(targets::RobotTarget& target, const JointMoveOpti
   LoopConfig loop_config;
   loop_config.model = model;
   loop_config.gripper_opening = options.gripper_opening;
+  // One keypose, no observation stream: the motion ends at rest on its own,
+  // so no heartbeat watchdog (a starved calling thread must not brake it);
+  // the timeout below brakes a motion that does not end.
+  loop_config.heartbeat_timeout_ticks = static_cast<int64_t>(options.timeout_s * 1000.0) + 1000;
   auto loop = std::make_unique<ControlLoop>(loop_config);  // large (tick log): not on the stack
-  ChunkPlanner planner(*loop, PlannerConfig{model}, options.verifier);
+  PlannerConfig planner_config;
+  planner_config.model = model;
+  planner_config.lead_ticks = 200;  // not urgent: a slow planning thread must not miss the switch
+  planner_config.speed_windows = options.speed_windows;
+  ChunkPlanner planner(*loop, planner_config, options.verifier);
 
   std::atomic<int> phase{0};  // 1: running, -1: real-time set-up failed, 2: run() returned
   Status rt_status;
@@ -89,14 +97,18 @@ JointMoveReport run_joint_move(targets::RobotTarget& target, const JointMoveOpti
   Status plan_status;
   uint64_t id = 0;
   if (wait_for([&] { return loop->status().tick >= 0; })) {
-    const LoopStatus s = loop->status();
-    SubmitResult result;
-    plan_status = planner.submit(std::span<const robot::JointVector>(&options.goal, 1), s.tick, s.q, &result);
-    report.rejected = result.rejected;
-    id = result.id;
-    if (plan_status.is_ok() && id != 0) {
+    // A chunk whose switch tick the loop jumps over (missed ticks) is stale
+    // and dropped; plan again from the newer state, a few times.
+    for (int attempt = 0; attempt < 5; ++attempt) {
+      const LoopStatus s = loop->status();
+      SubmitResult result;
+      plan_status = planner.submit(std::span<const robot::JointVector>(&options.goal, 1), s.tick, s.q, &result);
+      report.rejected = result.rejected;
+      id = result.id;
+      if (!plan_status.is_ok() || id == 0) break;
       // Finish once the chunk runs (the loop finishes only at rest).
       wait_for([&] { return loop->counters().last_consumed_id.load(std::memory_order_acquire) >= id; });
+      if (loop->counters().chunks_switched.load(std::memory_order_acquire) > 0) break;
     }
   }
   loop->request_finish();
@@ -134,10 +146,13 @@ JointMoveReport run_joint_move(targets::RobotTarget& target, const JointMoveOpti
   } else if (counters.chunks_switched.load() == 0 && id != 0) {
     report.status = Status::error("the loop did not take the chunk (stale: the loop missed its switch tick)");
   } else {
+    // The loop's last command is the goal (the measured q of a real arm
+    // tracks it within the controller's tracking error).
+    const robot::JointVector last = report.last_ticks.empty() ? report.start_q : report.last_ticks.back().q_c;
     double err = 0.0;
-    for (int j = 0; j < robot::kArmDof; ++j) err = std::max(err, std::abs(report.final_q[j] - options.goal[j]));
-    if (err > 1e-6) {
-      report.status = Status::error("stopped at " + joint_text(report.final_q) + ", " + std::to_string(err) +
+    for (int j = 0; j < robot::kArmDof; ++j) err = std::max(err, std::abs(last[j] - options.goal[j]));
+    if (err > 1e-9) {
+      report.status = Status::error("stopped at " + joint_text(last) + ", " + std::to_string(err) +
                                     " rad from the goal " + joint_text(options.goal));
     }
   }

@@ -37,6 +37,7 @@ struct JointMoveOptions {
   double gripper_opening = robot::kMaxGripperOpening;  // m, for the check's start state
   double timeout_s = 60.0;
   int report_ticks = 2048;  // how many of the last ticks the report keeps
+  int speed_windows = 1;    // PlannerConfig::speed_windows
 };
 
 struct JointMoveReport {
@@ -44,7 +45,7 @@ struct JointMoveReport {
   targets::TargetError error = targets::TargetError::kNone;  // the target's, if it stopped on one
   bool rejected = false;          // the collision check refused the path: nothing moved
   bool timed_out = false;
-  robot::JointVector start_q{}, final_q{};
+  robot::JointVector start_q{}, final_q{};  // measured before and after (final: start if unreadable)
   int64_t ticks = 0, missed_ticks = 0, limit_interventions = 0, brakes = 0;
   std::vector<TickRecord> last_ticks;  // oldest first
 };

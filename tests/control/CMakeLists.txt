@@ -19,3 +19,7 @@ add_dependencies(control_rt_bench_cli_test i2a)
 i2a_add_gtest(control_verified_chunk_test
   SOURCES verified_chunk_test.cpp
   LIBS i2a_control_safety i2a_target_sim)
+# run_joint_move (i2a move's motion) on the simulator in real time (~3 s).
+i2a_add_gtest(control_joint_move_test
+  SOURCES joint_move_test.cpp
+  LIBS i2a_control_safety i2a_target_sim)

@@ -51,7 +51,8 @@ std::vector<JointVector> ticks_of(const PathTrajectory& trajectory, int first_ti
   return out;
 }
 
-PathTrajectory plan_from_rest(RobotModel model, const JointVector& q0, const std::vector<JointVector>& waypoints) {
+PathTrajectory plan_from_rest(RobotModel model, const JointVector& q0, const std::vector<JointVector>& waypoints,
+                              int max_windows = 1) {
   TrajectorySample rest;
   rest.q = q0;
   TimedStart start;
@@ -59,7 +60,7 @@ PathTrajectory plan_from_rest(RobotModel model, const JointVector& q0, const std
   JointPath path;
   EXPECT_TRUE(path.build(start.path, waypoints).is_ok());
   PathTrajectory trajectory;
-  const Status status = trajectory.plan(path, model, start.v0, start.a0);
+  const Status status = trajectory.plan(path, model, start.v0, start.a0, PathTrajectory::kDefaultLimitScale, max_windows);
   EXPECT_TRUE(status.is_ok()) << status.message();
   return trajectory;
 }
@@ -105,12 +106,14 @@ TEST(PathTrajectory, SampleDerivativesMatchFiniteDifferences) {
 }
 
 TEST(PathTrajectory, BlendFromAMovingStateHasNoStep) {
-  int switched = 0, refused_related = 0;
+  int switched = 0, refused_related = 0, single_switched = 0, windowed = 0;
   for (RobotModel model : {RobotModel::kPanda, RobotModel::kFr3}) {
     for (uint64_t seed = 20; seed < 40; ++seed) {
       SCOPED_TRACE(std::string(robot::robot_model_name(model)) + " seed " + std::to_string(seed));
       SplitMix64 rng(seed);
       const auto first_points = random_waypoints(rng, home(), 6, 0.3);
+      // The running motion timed with one limit (as the scenario was made
+      // for); the arm is then as fast at the switch for both plans below.
       const PathTrajectory first = plan_from_rest(model, home(), first_points);
       const int first_ticks = static_cast<int>(first.duration() / kTickSeconds);
       const int switch_tick = 1 + static_cast<int>(rng.below(static_cast<size_t>(first_ticks - 1)));
@@ -135,8 +138,11 @@ TEST(PathTrajectory, BlendFromAMovingStateHasNoStep) {
       ASSERT_TRUE(blend_start(at_switch, second_points.front(), &start).is_ok());
       JointPath path;
       ASSERT_TRUE(path.build(start.path, second_points).is_ok());
-      PathTrajectory second;
-      const Status status = second.plan(path, model, start.v0, start.a0);
+      PathTrajectory second, single;
+      const Status status =
+          second.plan(path, model, start.v0, start.a0, PathTrajectory::kDefaultLimitScale, JerkLimitedProfile::kMaxWindows);
+      if (single.plan(path, model, start.v0, start.a0, PathTrajectory::kDefaultLimitScale, 1).is_ok()) ++single_switched;
+      if (status.is_ok() && second.windows_used() > 1) ++windowed;
       if (!status.is_ok()) {
         // The one refusal: the arm cannot slow to the new path's (global)
         // speed limit in time. Never anything else.
@@ -160,6 +166,10 @@ TEST(PathTrajectory, BlendFromAMovingStateHasNoStep) {
   }
   EXPECT_GE(switched, 30);
   EXPECT_LE(refused_related, 3);  // of 30 chunks that continue the motion
+  // Per-window limits blend at least every chunk one limit did.
+  std::printf("blends: %d of 40 with per-window limits (%d timed per window), %d with one limit\n", switched, windowed,
+              single_switched);
+  EXPECT_GE(switched, single_switched);
 }
 
 TEST(PathTrajectory, BrakeFromAnyTickStaysInsideTheLimitsAndOnThePath) {
@@ -219,6 +229,84 @@ TEST(PathTrajectory, RejectsAnEmptyPathAndBadStarts) {
   EXPECT_FALSE(trajectory.plan(path, RobotModel::kPanda, 0.0, 0.0, 1.5).is_ok());
   // Far too fast for the path to stop in.
   EXPECT_FALSE(trajectory.plan(path, RobotModel::kPanda, 50.0).is_ok());
+}
+
+// Per-window speed limits: a path that runs straight along joint 1 and
+// turns sharply once is slowed only around the turn; with one limit for the
+// whole path (the former plan) it is slow everywhere. Both inside the
+// limits by the controller's finite differences.
+TEST(PathTrajectory, OneSharpTurnSlowsOnlyTheStretchAroundIt) {
+  for (RobotModel model : {RobotModel::kPanda, RobotModel::kFr3}) {
+    SCOPED_TRACE(robot::robot_model_name(model));
+    std::vector<JointVector> waypoints;
+    JointVector q = home();
+    for (int i = 0; i < 4; ++i) {
+      q[0] += 0.25;
+      waypoints.push_back(q);
+    }
+    q[1] += 0.06;  // the turn: a short step sideways
+    waypoints.push_back(q);
+    for (int i = 0; i < 4; ++i) {
+      q[0] -= 0.25;
+      waypoints.push_back(q);
+    }
+    TrajectorySample rest;
+    rest.q = home();
+    TimedStart start;
+    ASSERT_TRUE(blend_start(rest, waypoints.front(), &start).is_ok());
+    JointPath path;
+    ASSERT_TRUE(path.build(start.path, waypoints).is_ok());
+    PathTrajectory windowed, single;
+    ASSERT_TRUE(windowed.plan(path, model, 0.0, 0.0, PathTrajectory::kDefaultLimitScale, JerkLimitedProfile::kMaxWindows).is_ok());
+    ASSERT_TRUE(single.plan(path, model, 0.0, 0.0, PathTrajectory::kDefaultLimitScale, 1).is_ok());
+    EXPECT_GT(windowed.profile().window_count(), 1);
+    EXPECT_EQ(single.profile().window_count(), 1);
+    for (const PathTrajectory* t : {&windowed, &single}) {
+      const auto check = testing::check_ticks(model, ticks_of(*t));
+      EXPECT_TRUE(check.inside()) << check.describe();
+      EXPECT_NEAR(t->at(t->duration()).q[0], waypoints.back()[0], 1e-12);
+    }
+    std::printf("%s: one sharp turn, 9 waypoints: %.3f s with per-window limits, %.3f s with one limit (ratio %.2f)\n",
+                robot::robot_model_name(model), windowed.duration(), single.duration(),
+                windowed.duration() / single.duration());
+    EXPECT_LT(windowed.duration(), 0.6 * single.duration());
+    // Fast on the straight stretches: joint 1 well above the single plan's top speed.
+    double top_windowed = 0.0, top_single = 0.0;
+    for (int k = 0; k * kTickSeconds < single.duration(); ++k) {
+      top_windowed = std::max(top_windowed, std::abs(windowed.at(k * kTickSeconds).dq[0]));
+      top_single = std::max(top_single, std::abs(single.at(k * kTickSeconds).dq[0]));
+    }
+    EXPECT_GT(top_windowed, 1.5 * top_single);
+  }
+}
+
+// The brake on a path with per-window limits: from any tick, inside the
+// limits; the quickest stop is kept unless it would enter a window faster
+// than it allows (then the rest of the plan, which slows in time); count both.
+TEST(PathTrajectory, BrakeWithPerWindowLimitsStaysInsideTheLimits) {
+  int quick = 0, kept_plan = 0;
+  for (RobotModel model : {RobotModel::kPanda, RobotModel::kFr3}) {
+    for (uint64_t seed = 70; seed < 82; ++seed) {
+      SCOPED_TRACE(std::string(robot::robot_model_name(model)) + " seed " + std::to_string(seed));
+      SplitMix64 rng(seed);
+      const PathTrajectory planned =
+          plan_from_rest(model, home(), random_waypoints(rng, home(), 8, 0.3), JerkLimitedProfile::kMaxWindows);
+      const int total = static_cast<int>(planned.duration() / kTickSeconds);
+      for (int trial = 0; trial < 8; ++trial) {
+        const int brake_tick = static_cast<int>(rng.below(static_cast<size_t>(total)));
+        PathTrajectory braking = planned;
+        braking.stop_from(brake_tick * kTickSeconds);
+        (braking.duration() < planned.duration() - 1e-9 ? quick : kept_plan) += 1;
+        auto ticks = ticks_of(planned, 0, brake_tick);
+        const auto rest = ticks_of(braking, brake_tick + 1);
+        ticks.insert(ticks.end(), rest.begin(), rest.end());
+        const auto check = testing::check_ticks(model, ticks);
+        EXPECT_TRUE(check.inside()) << "brake at tick " << brake_tick << ": " << check.describe();
+      }
+    }
+  }
+  std::printf("brakes: %d quickest stops, %d kept the plan\n", quick, kept_plan);
+  EXPECT_GE(quick, 150);  // of 192
 }
 
 }  // namespace

@@ -1,6 +1,8 @@
 // Writes the inputs of the `i2a check` CLI test into a directory: a scene
 // (table + a 10 cm box) as .ply and .npy, start states, and chunks that are
-// free, hit the box, hold a NaN, or have the wrong shape.
+// free, hit the box, hold a NaN, or have the wrong shape; and, for the
+// `i2a move` CLI test, joint goals (comma-separated) whose straight joint
+// path is free of the box or ends in it.
 // usage: make_check_inputs DIR
 #include <cmath>
 #include <cstdio>
@@ -10,6 +12,7 @@
 
 #include "common/npy.h"
 #include "robot/franka_model.h"
+#include "safety/inverse_kinematics.h"
 #include "tests/safety/safety_test_util.h"
 
 using namespace i2a;
@@ -75,6 +78,21 @@ int main(int argc, char** argv) {
   ok = ok && write_chunk(dir + "/nan.npy", nan_chunk, false, true);
   const std::vector<float> seven(14, 0.0f);
   ok = ok && write_npy(dir + "/bad_shape.npy", NpyDtype::kF32, {1, 2, 7}, seven.data()).is_ok();
+  // Joint goals for i2a move (IK of a TCP pose from the ready pose).
+  auto write_goal = [&](const std::string& name, const ChunkPose& pose) {
+    Eigen::Isometry3d target = Eigen::Isometry3d::Identity();
+    const Eigen::Vector4d& q = pose.quaternion_xyzw;
+    target.linear() = Eigen::Quaterniond(q[3], q[0], q[1], q[2]).toRotationMatrix();
+    target.translation() = pose.position;
+    const IkResult ik = solve_ik(robot::RobotModel::kPanda, rlbench_default_base().inverse() * target, robot::kReadyPose);
+    if (ik.outcome != IkOutcome::kSolved) return false;
+    std::ofstream out(dir + "/" + name);
+    for (int j = 0; j < robot::kArmDof; ++j) out << (j > 0 ? "," : "") << ik.q[j];
+    out << '\n';
+    return static_cast<bool>(out);
+  };
+  ok = ok && write_goal("q_into_box.txt", testing::down_pose(0.35, 0.0, 0.86));
+  ok = ok && write_goal("q_free.txt", testing::down_pose(0.10, -0.2, 1.15));
   if (!ok) {
     std::fprintf(stderr, "make_check_inputs: cannot write into %s\n", dir.c_str());
     return 1;

@@ -13,12 +13,21 @@ target_sources(i2a PRIVATE goal_command.cpp register_command.cpp)
 target_link_libraries(i2a PRIVATE i2a_goal)
 
 # Collision check of action chunks (safety/): i2a check.
-target_sources(i2a PRIVATE check_command.cpp)
+target_sources(i2a PRIVATE check_command.cpp cli_inputs.cpp)
 target_link_libraries(i2a PRIVATE i2a_safety)
 
 # 1 kHz loop profiling (control/, targets/): i2a rt-bench.
 target_sources(i2a PRIVATE rt_bench_command.cpp)
 target_link_libraries(i2a PRIVATE i2a_control i2a_target_sim)
+
+# One joint motion through the loop on a target (sim, or libfranka where
+# built with -DI2A_WITH_LIBFRANKA=ON): i2a move.
+target_sources(i2a PRIVATE move_command.cpp)
+target_link_libraries(i2a PRIVATE i2a_control_safety)
+if(TARGET i2a_target_franka)
+  target_link_libraries(i2a PRIVATE i2a_target_franka)
+  target_compile_definitions(i2a PRIVATE I2A_WITH_LIBFRANKA)
+endif()
 
 # Inference benchmark per stage (runtime/, kernels/): i2a bench.
 target_sources(i2a PRIVATE bench_command.cpp)

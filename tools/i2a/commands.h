@@ -11,7 +11,8 @@ int infer_main(int argc, char** argv);     // i2a infer --policy POLICY --inputs
 int goal_main(int argc, char** argv);      // i2a goal --rgb F --depth F ... --out DIR (imagined goal, T_obj)
 int register_main(int argc, char** argv);  // i2a register --source A.ply --target B.ply --out T.txt
 int check_main(int argc, char** argv);     // i2a check --scene CLOUD --q0 Q.txt --chunk CHUNK.npy [...]
-int rt_bench_main(int argc, char** argv);  // i2a rt-bench --duration S [--load] [--json FILE]
+int rt_bench_main(int argc, char** argv);  // i2a rt-bench --duration S [--load] [--policy P] [--json FILE]
+int move_main(int argc, char** argv);      // i2a move --to q1,..,q7 [--target sim|franka] [...]
 int bench_main(int argc, char** argv);     // i2a bench [--policy POLICY] [--threads 1|2] [--json FILE]
 int demo_main(int argc, char** argv);      // i2a demo [--out DIR] [--episodes N] [--scene generated|rlbench] [...]
 int replay_main(int argc, char** argv);    // i2a replay LOG: re-run a flight-recorder log, bit for bit

@@ -1,20 +1,26 @@
-// i2a rt-bench --duration S [--load] [--json FILE] [--rt enforce|try|off]
-//              [--cpu N] [--model panda|fr3]
+// i2a rt-bench --duration S [--load] [--policy P | --config paper|small]
+//              [--json FILE] [--rt enforce|try|off] [--cpu N] [--model panda|fr3]
 //
 // The 1 kHz loop on one core, paced by MonotonicPacer (clock_nanosleep to
 // absolute deadlines) and driving the simulated Franka, while the other
-// core runs the inference side: a synthetic inference load (a dense
-// 192x192 matrix product repeated for ~100 ms, standing in for the policy)
-// followed by a trajectory chunk handed to the loop through the lock-free
-// mailbox, over and over. In the same run, cyclictest (Debian rt-tests) is
-// started on the same core at the same priority, and with --load
-// stress-ng (Debian) loads both cores. Reports, for the loop and for
-// cyclictest: wake-up latency p50 / p99 / p99.9 / max, overruns (wake-ups
-// a whole period late), the longest stall, and for the loop the limit
-// violations (commands outside the limits: the simulator checks every
-// command and refuses the first), the commands the rate limiter had to
-// bring inside the limits (after stalls), and the stalls the real FCI
-// would not ride out (20 or more missed ticks). A benchmark, not a test.
+// core runs the inference side: the runtime's own inference (runtime/,
+// one thread, the policy file given, or a paper-size or small policy with
+// seeded synthetic weights written to a temporary file) on seeded inputs,
+// each inference followed by a trajectory chunk handed to the loop through
+// the lock-free mailbox, over and over. (Synthetic weights predict nothing
+// meaningful, so the chunk follows a smooth reference motion from the
+// observation the inference started from; what matters here is the load.)
+// An observation thread on the inference core beats the loop's heartbeat
+// every 10 ms, as a camera stream would. In the same run, cyclictest
+// (Debian rt-tests) is started on the same core at the same priority, and
+// with --load stress-ng (Debian) loads both cores. Reports, for the loop
+// and for cyclictest: wake-up latency p50 / p99 / p99.9 / max, overruns
+// (wake-ups a whole period late), the longest stall, and for the loop the
+// limit violations (commands outside the limits: the simulator checks
+// every command and refuses the first), the commands the rate limiter had
+// to bring inside the limits (after stalls), and the stalls the real FCI
+// would not ride out (20 or more missed ticks); and the inference times.
+// A benchmark, not a test.
 #include <sched.h>
 #include <signal.h>
 #include <sys/wait.h>
@@ -28,6 +34,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <filesystem>
 #include <fstream>
 #include <memory>
 #include <sstream>
@@ -41,7 +48,11 @@
 #include "control/latency_histogram.h"
 #include "control/monotonic_pacer.h"
 #include "control/realtime_setup.h"
+#include "kernels/dispatch.h"
+#include "model_format/policy_writer.h"
+#include "model_format/synthetic_policy.h"
 #include "robot/franka_model.h"
+#include "runtime/policy_engine.h"
 #include "targets/sim/sim_target.h"
 #include "tools/i2a/commands.h"
 
@@ -57,13 +68,15 @@ struct Options {
   control::RtMode rt = control::RtMode::kTry;
   int cpu = -1;  // default: the last CPU
   robot::RobotModel model = robot::RobotModel::kPanda;
+  std::string policy;             // empty: synthesise `config`
+  std::string config = "paper";   // paper | small
 };
 
 int usage(const char* problem) {
   if (problem != nullptr) std::fprintf(stderr, "i2a rt-bench: %s\n", problem);
   std::fprintf(stderr,
-               "usage: i2a rt-bench --duration S [--load] [--json FILE] [--rt enforce|try|off] [--cpu N] "
-               "[--model panda|fr3]\n");
+               "usage: i2a rt-bench --duration S [--load] [--policy P | --config paper|small] [--json FILE] "
+               "[--rt enforce|try|off] [--cpu N] [--model panda|fr3]\n");
   return 2;
 }
 
@@ -126,22 +139,68 @@ bool parse_cyclictest(const std::string& path, control::LatencyHistogram* histog
   return true;
 }
 
-// The synthetic inference: a dense matrix product, repeated.
-double synthetic_inference(std::vector<double>& a, std::vector<double>& b, std::vector<double>& c, int n, double seconds,
-                           control::ControlLoop& loop) {
-  const auto until = std::chrono::steady_clock::now() + std::chrono::duration<double>(seconds);
-  double sum = 0.0;
-  while (std::chrono::steady_clock::now() < until) {
-    for (int i = 0; i < n; ++i) {
-      for (int k = 0; k < n; ++k) {
-        const double x = a[static_cast<size_t>(i * n + k)];
-        for (int j = 0; j < n; ++j) c[static_cast<size_t>(i * n + j)] += x * b[static_cast<size_t>(k * n + j)];
-      }
-    }
-    sum += c[0];
-    loop.heartbeat();  // observations keep flowing
+// Seeded inputs of the shapes the policy expects (B = 1): colours in
+// [0, 1], points inside the workspace bounds, the gripper at its centre.
+struct SyntheticInputs {
+  std::vector<float> rgb, pcd, instruction, gripper, gt;
+  runtime::PolicyInputs in;
+};
+
+SyntheticInputs synthetic_inputs(const model_format::PolicyConfig& c) {
+  SyntheticInputs x;
+  SplitMix64 rng(7);
+  const int64_t nc = c.num_cameras, H = c.image_height, W = c.image_width;
+  const size_t pixels = static_cast<size_t>(nc * 3 * H * W);
+  x.rgb.resize(pixels);
+  x.pcd.resize(pixels);
+  for (size_t i = 0; i < pixels; ++i) {
+    const size_t axis = (i / static_cast<size_t>(H * W)) % 3;
+    x.rgb[i] = static_cast<float>(rng.uniform());
+    x.pcd[i] = static_cast<float>(c.bounds_min[axis] + (c.bounds_max[axis] - c.bounds_min[axis]) * rng.uniform());
   }
-  return sum;
+  x.instruction.resize(static_cast<size_t>(c.instruction_tokens) * c.instruction_dim);
+  for (float& v : x.instruction) v = static_cast<float>(rng.uniform() - 0.5);
+  x.gripper.assign(static_cast<size_t>(c.nhist) * 8, 0.0f);
+  for (uint32_t r = 0; r < c.nhist; ++r) {
+    float* g = x.gripper.data() + r * 8;
+    for (size_t a = 0; a < 3; ++a) g[a] = static_cast<float>(0.5 * (c.bounds_min[a] + c.bounds_max[a]));
+    g[6] = 1.0f;  // identity quaternion (xyzw), open
+    g[7] = 1.0f;
+  }
+  x.gt.assign(16, 0.0f);
+  for (size_t i = 0; i < 4; ++i) x.gt[i * 5] = 1.0f;
+  x.in.rgb = runtime::TensorSpan::of(x.rgb, {1, nc, 3, H, W});
+  x.in.pcd = runtime::TensorSpan::of(x.pcd, {1, nc, 3, H, W});
+  if (c.use_instruction) {
+    x.in.instruction = runtime::TensorSpan::of(x.instruction, {1, int64_t{c.instruction_tokens}, int64_t{c.instruction_dim}});
+  }
+  x.in.curr_gripper = runtime::TensorSpan::of(x.gripper, {1, int64_t{c.nhist}, 8});
+  if (c.has_transformation_token()) x.in.gt_matrix = runtime::TensorSpan::of(x.gt, {1, 4, 4});
+  x.in.traj_len = 1;
+  return x;
+}
+
+// The policy to run: the file given, or a synthetic one written to `tmp`.
+Result<std::unique_ptr<runtime::Engine>> load_engine(const Options& options, const std::string& tmp, std::string* synthesised) {
+  std::string path = options.policy;
+  if (path.empty()) {
+    model_format::PolicyConfig c = options.config == "paper" ? model_format::paper_config() : model_format::small_config();
+    c.bounds_min = {-0.15, -0.6, 0.67};
+    c.bounds_max = {0.69, 0.56, 1.55};
+    c.bounds_source = "rt-bench";
+    path = tmp + "_" + options.config + ".i2a";
+    auto tensors = model_format::synthesize_tensors(&c, 1);
+    I2A_RETURN_IF_ERROR(model_format::write_policy_file(path, c, tensors));
+    *synthesised = path;
+  }
+  auto engine = runtime::Engine::load(path);
+  if (!engine.is_ok()) return engine.status();
+  runtime::EngineOptions engine_options;
+  engine_options.threads = 1;  // the other core is the loop's
+  engine_options.max_batch = 1;
+  engine_options.max_traj_len = 1;
+  I2A_RETURN_IF_ERROR(engine.value()->prepare(engine_options));
+  return std::move(engine.value());
 }
 
 JointVector reference(robot::RobotModel, double t) {
@@ -218,6 +277,16 @@ int rt_bench_main(int argc, char** argv) {
       } else {
         return usage("--model: expected panda or fr3");
       }
+    } else if (arg == "--policy") {
+      const char* v = value();
+      if (v == nullptr) return usage("--policy needs a policy file");
+      options.policy = v;
+    } else if (arg == "--config") {
+      const char* v = value();
+      if (v == nullptr || (std::strcmp(v, "paper") != 0 && std::strcmp(v, "small") != 0)) {
+        return usage("--config: expected paper or small");
+      }
+      options.config = v;
     } else {
       return usage(("unknown argument '" + arg + "'").c_str());
     }
@@ -228,8 +297,27 @@ int rt_bench_main(int argc, char** argv) {
   const int seconds = static_cast<int>(std::ceil(options.duration_s));
   constexpr int kPriority = 80;
 
+  const std::string tmp =
+      (std::filesystem::temp_directory_path() / ("i2a_rt_bench_" + std::to_string(getpid()))).string();
+  // The inference engine, loaded and prepared before anything runs.
+  if (Status st = kernels::init_kernels(); !st.is_ok()) {
+    std::fprintf(stderr, "i2a rt-bench: %s\n", st.message().c_str());
+    return 1;
+  }
+  std::string synthesised;
+  auto loaded = load_engine(options, tmp, &synthesised);
+  if (!synthesised.empty()) std::remove(synthesised.c_str());  // mapped; the name is not needed
+  if (!loaded.is_ok()) {
+    std::fprintf(stderr, "i2a rt-bench: policy %s: %s\n",
+                 options.policy.empty() ? ("synthetic " + options.config).c_str() : options.policy.c_str(),
+                 loaded.status().message().c_str());
+    return 1;
+  }
+  std::unique_ptr<runtime::Engine> engine = std::move(loaded.value());
+  SyntheticInputs inputs = synthetic_inputs(engine->config());
+  std::vector<float> prediction(8);
+
   // Other processes of the same run.
-  const std::string tmp = "/tmp/i2a_rt_bench_" + std::to_string(getpid());
   Child stress;
   if (options.load) {
     stress = spawn({"stress-ng", "--cpu", std::to_string(cpus), "--io", "1", "--vm", "1", "--vm-bytes", "128M",
@@ -297,16 +385,30 @@ int rt_bench_main(int argc, char** argv) {
     pthread_setaffinity_np(pthread_self(), sizeof(set), &set);
   }
   control::ChunkPlanner planner(*loop, control::PlannerConfig{options.model});
-  constexpr int kN = 192;
-  std::vector<double> a(kN * kN, 0.5), b(kN * kN, 0.25), c(kN * kN, 0.0);
+  // Observations keep flowing while an inference runs (a camera stream).
+  std::atomic<bool> observing{true};
+  std::thread observer([&] {
+    while (observing.load(std::memory_order_acquire)) {
+      loop->heartbeat();
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    }
+  });
   SplitMix64 rng(1);
-  long long chunks = 0, planner_errors = 0;
-  std::string first_planner_error;
+  long long chunks = 0, planner_errors = 0, inference_errors = 0;
+  std::string first_planner_error, first_inference_error;
+  std::vector<double> inference_ms;
   const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(options.duration_s);
-  double sink = 0.0;
   while (std::chrono::steady_clock::now() < end) {
     const control::LoopStatus observed = loop->status();  // the observation
-    sink += synthetic_inference(a, b, c, kN, 0.1, *loop);
+    runtime::NoiseSource noise;
+    noise.seed = static_cast<uint64_t>(inference_ms.size()) + 1;
+    if (Status st = engine->infer(inputs.in, noise, prediction); !st.is_ok()) {
+      if (inference_errors++ == 0) first_inference_error = st.message();
+      loop->request_brake();  // a failed inference stops the arm
+      std::this_thread::sleep_for(std::chrono::milliseconds(100));
+      continue;
+    }
+    inference_ms.push_back(engine->last_timing().total_ms);
     if (observed.mode == control::ControlMode::kBrake) continue;
     std::vector<JointVector> waypoints;
     const double t_obs = static_cast<double>(observed.tick) * 1e-3;
@@ -323,6 +425,8 @@ int rt_bench_main(int argc, char** argv) {
       ++chunks;
     }
   }
+  observing.store(false, std::memory_order_release);
+  observer.join();
   done.store(true, std::memory_order_release);
   rt.join();
   wait_child(cyclic, false);
@@ -384,7 +488,16 @@ int rt_bench_main(int argc, char** argv) {
               first_planner_error.empty() ? "" : ": ", first_planner_error.c_str());
   std::printf("  limit violations %lld (simulator: %s); commands the rate limiter brought inside the limits %lld\n",
               violations, refused ? targets::target_error_name(error) : "none", rate_limited);
-  if (sink == 12345.678) std::printf(" ");  // keeps the load from being optimised away
+  std::sort(inference_ms.begin(), inference_ms.end());
+  const auto inference_at = [&](double p) {
+    return inference_ms.empty() ? 0.0
+                                : inference_ms[std::min(inference_ms.size() - 1,
+                                                        static_cast<size_t>(p * static_cast<double>(inference_ms.size() - 1) + 0.5))];
+  };
+  const std::string policy_name = options.policy.empty() ? "synthetic " + options.config : options.policy;
+  std::printf("  inference (%s, 1 thread): %zu runs, median %.1f ms, max %.1f ms, errors %lld%s%s\n", policy_name.c_str(),
+              inference_ms.size(), inference_at(0.5), inference_ms.empty() ? 0.0 : inference_ms.back(), inference_errors,
+              first_inference_error.empty() ? "" : ": ", first_inference_error.c_str());
   if (refused) {
     // The error report: the last ticks before the stop, written after it.
     const std::string report = (options.json.empty() ? std::string("i2a_rt_bench") : options.json) + ".ticks.csv";
@@ -413,6 +526,11 @@ int rt_bench_main(int argc, char** argv) {
                  static_cast<long long>(fci_stops.load()), static_cast<long long>(counters.chunks_switched.load()),
                  static_cast<long long>(counters.chunks_stale.load()), rate_limited, handler.work.percentile_us(0.99),
                  static_cast<double>(handler.work.max_ns()) / 1000.0, refused ? targets::target_error_name(error) : "none");
+    std::fprintf(f,
+                 "  \"inference\": {\"policy\": \"%s\", \"threads\": 1, \"runs\": %zu, \"median_ms\": %.3f, "
+                 "\"max_ms\": %.3f, \"errors\": %lld},\n",
+                 policy_name.c_str(), inference_ms.size(), inference_at(0.5),
+                 inference_ms.empty() ? 0.0 : inference_ms.back(), inference_errors);
     if (have_cyclic) {
       std::fprintf(f, "  \"cyclictest\": %s}\n}\n", json_entry(cyclic_summary, "null").c_str());
     } else {

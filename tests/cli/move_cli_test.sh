@@ -1,0 +1,45 @@
+#!/usr/bin/env bash
+# i2a move end to end on the simulator (real-time paced, --rt off): a joint
+# goal is reached; usage and range errors; the collision check refuses a
+# path into a box (exit 3, nothing moves) and lets a free one through; a
+# missing scene file names it; --report writes the tick log; the libfranka
+# target without libfranka says how to build it.
+# usage: move_cli_test.sh I2A_BINARY MAKE_CHECK_INPUTS
+set -u
+i2a=$1
+make_inputs=$2
+dir=$(mktemp -d)
+trap 'rm -rf "$dir"' EXIT
+"$make_inputs" "$dir" || { echo "FAIL: make_check_inputs"; exit 1; }
+failures=0
+check() {  # check NAME EXPECTED_EXIT EXPECTED_TEXT COMMAND...
+  local name=$1 want_rc=$2 want_text=$3; shift 3
+  local out rc
+  out=$("$@" 2>&1); rc=$?
+  if [ "$rc" -ne "$want_rc" ] || ! grep -qF -- "$want_text" <<<"$out"; then
+    echo "FAIL $name: exit $rc (want $want_rc), output:"; echo "$out" | head -8; failures=$((failures + 1))
+  else
+    echo "ok   $name"
+  fi
+}
+near="0.2,-0.685,0,-2.356,0,1.571,0.785"
+check move_sim 0 "moved sim (panda) from 0.0000,-0.7854,0.0000,-2.3562,0.0000,1.5708,0.7854 to 0.2000,-0.6850" \
+  "$i2a" move --to "$near" --rt off
+check move_sim_fr3 0 "moved sim (fr3)" "$i2a" move --model fr3 --to "$near" --rt off
+check move_from 0 "from 0.1000," "$i2a" move --from "0.1,-0.785,0,-2.356,0,1.571,0.785" --to "$near" --rt off
+check move_report 0 "moved sim" "$i2a" move --to "$near" --rt off --report "$dir/ticks.csv"
+check move_report_csv 0 "tick,elapsed,chunk,mode,limited" cat "$dir/ticks.csv"
+check move_six_values 2 "--to: expected 7 comma-separated" "$i2a" move --to "0,0,0,0,0,0" --rt off
+check move_nan 2 "--to: expected 7" "$i2a" move --to "0,-0.785,nan,-2.356,0,1.571,0.785" --rt off
+check move_no_goal 2 "--to is required" "$i2a" move --rt off
+check move_bad_target 2 "--target: expected sim or franka" "$i2a" move --target can --to "$near"
+check move_out_of_range 1 "joint 4 = 0.5" "$i2a" move --to "0,-0.785,0,0.5,0,1.571,0.785" --rt off
+check move_into_box 3 "collision check: rejected: collision of" \
+  "$i2a" move --to "$(cat "$dir/q_into_box.txt")" --scene "$dir/scene.npy" --rt off
+check move_free_with_scene 0 "moved sim" "$i2a" move --to "$(cat "$dir/q_free.txt")" --scene "$dir/scene.ply" --rt off
+check move_missing_scene 1 "$dir/none.npy" "$i2a" move --to "$near" --scene "$dir/none.npy" --rt off
+check move_franka_needs_ip 2 "--target franka needs --robot-ip" "$i2a" move --target franka --to "$near"
+# Without libfranka: how to build it; with it, no robot answers at this address.
+check move_franka_unreachable 1 "i2a move:" "$i2a" move --target franka --robot-ip 127.0.0.1 --to "$near" --rt off
+if [ "$failures" -ne 0 ]; then echo "$failures failure(s)"; exit 1; fi
+echo "all passed"
