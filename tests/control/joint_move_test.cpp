@@ -141,9 +141,10 @@ TEST(JointMove, AStallTheRobotStopsOnIsReportedWithTheLastTicks) {
   EXPECT_EQ(r.error, targets::TargetError::kCommunicationConstraintsViolation);
   EXPECT_NE(r.status.message().find("communication_constraints_violation"), std::string::npos) << r.status.message();
   ASSERT_EQ(r.last_ticks.size(), 50u);
-  // The robot stopped on the stall: the loop's last tick is the one before it.
-  EXPECT_GE(r.last_ticks.back().tick, 190);
-  EXPECT_LE(r.last_ticks.back().tick, 200);
+  // The robot stopped on the stall: the loop's last tick is the one before
+  // it (the 199th wake-up; its tick counts the machine's own missed ticks too).
+  EXPECT_GE(r.last_ticks.back().tick, 198);
+  EXPECT_LE(r.last_ticks.back().tick, 199 + r.missed_ticks);
   EXPECT_FALSE(r.timed_out);
 }
 
