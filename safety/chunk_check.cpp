@@ -239,7 +239,9 @@ ChunkChecker::StateFailure ChunkChecker::check_state(const JointVector& q, doubl
   if (holding && held_) {
     held_->setTransform(frames.hand);
     held_->computeAABB();
-    if (const fcl::CollisionObjectd* table = scene_->table()) {
+    // A placing chunk sets the object down: near its last pose the held
+    // object may touch the table as it may touch the scene's points.
+    if (const fcl::CollisionObjectd* table = scene_->table(); table != nullptr && !allow_held_contact) {
       if (held_->getAABB().min_.z() <= scene_->options().table_z && collide(*held_, *table, &where)) {
         return fail(Reason::kCollision, "held_object", ObstacleKind::kPlane, "table", where);
       }

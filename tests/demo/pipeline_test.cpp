@@ -99,17 +99,28 @@ TEST(Pipeline, OracleGraspsAndCarriesTheObjectAndReplaysBitForBit) {
   }
 }
 
-// The whole task: NOT PASSING YET (docs/demo.md, "Open"): the place chunk
-// is rejected by the collision check (the held object's grown voxels meet
-// the table or the anchor before the last 3 cm of the path). Disabled so
-// that CI stays green; run with --gtest_also_run_disabled_tests.
-TEST(Pipeline, DISABLED_OracleEpisodesSucceed) {
+// The whole task with the scripted expert's keyposes. Scene 0 sets the object
+// down on the table beside its anchor: its place chunk passes because the
+// collision check lets the held object touch the table near the place pose,
+// as it lets it touch the scene's points there.
+TEST(Pipeline, OracleEpisodesSucceed) {
   Views views;
-  for (uint64_t index : {0u, 1u}) {
+  for (uint64_t index : {0u, 2u}) {
     Result<EpisodeResult> r = run_episode(nullptr, fast_options(index), views.policy, views.goal);
     ASSERT_TRUE(r.is_ok()) << r.status().message();
     EXPECT_TRUE(r.value().success) << "seed 1000 scene " << index << ": " << r.value().outcome;
   }
+}
+
+// NOT PASSING YET (docs/demo.md, "Open"): placing inside a cup, the held
+// object's grown voxels meet the cup's rim points before the last 3 cm of the
+// path (place_tolerance). Disabled so that CI stays green; run with
+// --gtest_also_run_disabled_tests.
+TEST(Pipeline, DISABLED_OracleEpisodePlacesInsideACup) {
+  Views views;
+  Result<EpisodeResult> r = run_episode(nullptr, fast_options(1), views.policy, views.goal);
+  ASSERT_TRUE(r.is_ok()) << r.status().message();
+  EXPECT_TRUE(r.value().success) << "seed 1000 scene 1: " << r.value().outcome;
 }
 
 }  // namespace

@@ -132,6 +132,24 @@ TEST(HeldObject, PlacingContactAtTheEndIsAllowed) {
   EXPECT_FALSE(deep.verdict.accepted);
 }
 
+// Placing on the table itself: lowering the object until its bottom meets
+// the table plane and releasing it there is the task (accepted); keeping the
+// gripper closed makes the same contact a collision with the plane.
+TEST(HeldObject, PlacingOnTheTableIsAllowedNearThePlacePose) {
+  HeldSetup s = setup({}, HeldObjectSource::kBetweenFingers);
+  // The object's bottom is 8 cm below the TCP: the last pose sets it 2 mm
+  // into the table's plane.
+  const double tcp_z = kTableZ + 0.08 - 0.002;
+  std::vector<ChunkPose> chunk = {down_pose(0.35, 0.0, 1.0, 0.0), down_pose(0.35, 0.2, 1.0, 0.0),
+                                  down_pose(0.35, 0.2, tcp_z + 0.02, 0.0), down_pose(0.35, 0.2, tcp_z, 1.0)};
+  const CheckResult placed = s.checker->check(at_rest(grasp_state()), kOpening, chunk);
+  EXPECT_TRUE(placed.verdict.accepted) << verdict_summary(placed.verdict);
+  chunk.back().openness = 0.0;
+  const CheckResult pressed = s.checker->check(at_rest(grasp_state()), kOpening, chunk);
+  ASSERT_FALSE(pressed.verdict.accepted);
+  EXPECT_STREQ(pressed.verdict.body, "held_object") << verdict_summary(pressed.verdict);
+}
+
 // The hand's second capsule (franka_description's volume for the open
 // fingers' sweep) intersects a held object by construction. The held object
 // is an allowed pair with the wrist, the hand and the fingers (the world
