@@ -4,7 +4,8 @@
 #      alone so its timing is not disturbed, the CAN VM test (label vm);
 #   2. the kernel tests cross-built for aarch64 (NEON) under qemu-aarch64;
 #      ASan + UBSan build and the whole suite again;
-#   3. ThreadSanitizer build of the threaded code (worker pool handoff,
+#   3. ThreadSanitizer build of the threaded code (worker pool handoff, the
+#      demo's inference side beside its 1 kHz loop thread,
 #      1 vs 2 thread determinism of the engine and of the goal stage);
 #   4. libFuzzer (clang) on every parser for I2A_FUZZ_SECONDS each (default 30).
 # Tests that need ../shared skip with a message when it is absent.
@@ -34,9 +35,9 @@ bash tools/build.sh Sanitize -DI2A_BUILD_BENCH=OFF >/dev/null
    ctest -j"$jobs" --output-on-failure --timeout 1800 -LE no_sanitize)
 
 echo "== ThreadSanitizer: the thread handoff and 1 vs 2 thread runs"
-I2A_TARGETS="runtime_unit_test runtime_engine_test goal_registration_test goal_stage_test control_handoff_test can_arm_test can_robot_target_test" bash tools/build.sh Tsan -DI2A_BUILD_BENCH=OFF >/dev/null
+I2A_TARGETS="runtime_unit_test runtime_engine_test goal_registration_test goal_stage_test control_handoff_test can_arm_test can_robot_target_test demo_pipeline_test" bash tools/build.sh Tsan -DI2A_BUILD_BENCH=OFF >/dev/null
 (cd build/tsan && TSAN_OPTIONS="halt_on_error=1 second_deadlock_stack=1" \
-   ctest -j"$jobs" --output-on-failure --timeout 1800 -R "WorkerPool|Determinism|OneAndTwoThreads|Handoff|CanArm|CanRobotTarget")
+   ctest -j"$jobs" --output-on-failure --timeout 1800 -R "WorkerPool|Determinism|OneAndTwoThreads|Handoff|CanArm|CanRobotTarget|Pipeline\.")
 
 echo "== libFuzzer on every parser"
 bash tools/run-fuzzers.sh "${I2A_FUZZ_SECONDS:-30}"
