@@ -40,19 +40,28 @@ Eigen::Isometry3d isometry(const goal::RigidTransform& t) {
 // Copies the checked path for the flight log, then lets the collision
 // check (control::SafetyPathVerifier) decide. The planner keeps one
 // verifier for its life; the check's scene changes with every observation.
-// The loop's clock in lockstep mode: a tick runs only when granted.
+// The loop's clock in lockstep mode: a tick runs only when granted. The
+// inference side tops the grant up only once the loop has run every tick
+// granted so far, so at most one grant's ticks pass between two of its looks
+// at the arm however slowly either thread runs (a sanitizer, a loaded
+// machine): a chunk planned `lead_ticks` ahead is never stale.
 class LockstepPacer final : public targets::TickPacer {
  public:
   void grant(int64_t n) noexcept { granted_.fetch_add(n, std::memory_order_release); }
+  void grant_when_idle(int64_t n) noexcept {
+    const int64_t done = done_.load(std::memory_order_acquire);
+    if (done >= granted_.load(std::memory_order_relaxed)) granted_.store(done + n, std::memory_order_release);
+  }
   int wait_next_tick() noexcept override {
-    while (done_ >= granted_.load(std::memory_order_acquire)) std::this_thread::sleep_for(std::chrono::microseconds(50));
-    ++done_;
+    const int64_t done = done_.load(std::memory_order_relaxed);
+    while (done >= granted_.load(std::memory_order_acquire)) std::this_thread::sleep_for(std::chrono::microseconds(50));
+    done_.store(done + 1, std::memory_order_release);
     return 1;
   }
 
  private:
   std::atomic<int64_t> granted_{0};
-  int64_t done_ = 0;
+  std::atomic<int64_t> done_{0};
 };
 
 class RecordingVerifier final : public control::PathVerifier {
@@ -282,7 +291,7 @@ Result<EpisodeResult> run_episode(Policy* policy, const EpisodeOptions& options,
     for (;;) {
       capture->heartbeat();
       capture->request_snapshot();
-      if (options.lockstep) lockstep.grant(25);
+      if (options.lockstep) lockstep.grant_when_idle(25);
       std::this_thread::sleep_for(std::chrono::microseconds(options.lockstep ? 200 : 500));
       if (rt_state.load(std::memory_order_acquire) == 2) return false;
       WorldSnapshot s;
