@@ -89,10 +89,10 @@ std::vector<Eigen::Isometry3d> grasp_regions(const robot::JointVector& q, double
   if (opening > 0.07) regions.push_back(robot::forward_kinematics(q, world::robot_base_pose()).tcp);
   if (closes && traj_len > 0) {
     const float* p = output.data() + 8 * (traj_len - 1);
-    const Eigen::Quaterniond r = xyzw ? Eigen::Quaterniond(p[6], p[3], p[4], p[5]) : Eigen::Quaterniond(p[3], p[4], p[5], p[6]);
+    const Eigen::Quaterniond r = xyzw ? Eigen::Quaterniond(static_cast<double>(p[6]), static_cast<double>(p[3]), static_cast<double>(p[4]), static_cast<double>(p[5])) : Eigen::Quaterniond(static_cast<double>(p[3]), static_cast<double>(p[4]), static_cast<double>(p[5]), static_cast<double>(p[6]));
     Eigen::Isometry3d t = Eigen::Isometry3d::Identity();
     if (r.norm() > 1e-6) t.linear() = r.normalized().toRotationMatrix();
-    t.translation() = Eigen::Vector3d(p[0], p[1], p[2]);
+    t.translation() = Eigen::Vector3d(static_cast<double>(p[0]), static_cast<double>(p[1]), static_cast<double>(p[2]));
     regions.push_back(t);
   }
   return regions;
@@ -107,7 +107,7 @@ Result<safety::Scene> collision_scene(std::span<const float> pcd, int size, cons
   for (uint32_t i : held_pixels) in_hand[i] = 1;
   std::vector<Eigen::Vector3d> points, held;
   for (size_t i = 0; i < plane; ++i) {
-    const Eigen::Vector3d p(pcd[i], pcd[plane + i], pcd[2 * plane + i]);
+    const Eigen::Vector3d p(static_cast<double>(pcd[i]), static_cast<double>(pcd[plane + i]), static_cast<double>(pcd[2 * plane + i]));
     if (p.x() == 0.0 && p.y() == 0.0 && p.z() == 0.0) continue;  // the ray hit nothing
     if (in_hand[i]) {
       // The held object's bottom band is left out of it and of the scene: a
@@ -138,13 +138,13 @@ Result<std::vector<robot::JointVector>> keypose_joints(std::span<const float> ou
   *open_at_end = true;
   for (int64_t i = 0; i < traj_len; ++i) {
     const float* p = output.data() + 8 * i;
-    const Eigen::Quaterniond q = xyzw ? Eigen::Quaterniond(p[6], p[3], p[4], p[5]) : Eigen::Quaterniond(p[3], p[4], p[5], p[6]);
+    const Eigen::Quaterniond q = xyzw ? Eigen::Quaterniond(static_cast<double>(p[6]), static_cast<double>(p[3]), static_cast<double>(p[4]), static_cast<double>(p[5])) : Eigen::Quaterniond(static_cast<double>(p[3]), static_cast<double>(p[4]), static_cast<double>(p[5]), static_cast<double>(p[6]));
     if (!std::isfinite(q.norm()) || !(q.norm() > 1e-6)) {
       return Status::error("pose " + std::to_string(i) + " has a quaternion of norm " + std::to_string(q.norm()));
     }
     Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
     pose.linear() = q.normalized().toRotationMatrix();
-    pose.translation() = Eigen::Vector3d(p[0], p[1], p[2]);
+    pose.translation() = Eigen::Vector3d(static_cast<double>(p[0]), static_cast<double>(p[1]), static_cast<double>(p[2]));
     const safety::IkResult ik = safety::solve_ik(robot::RobotModel::kPanda, world::robot_base_pose().inverse() * pose, seed);
     if (ik.outcome != safety::IkOutcome::kSolved) {
       return Status::error("pose " + std::to_string(i) + " (" + std::to_string(p[0]) + ", " + std::to_string(p[1]) + ", " +

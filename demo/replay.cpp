@@ -140,8 +140,8 @@ Result<ReplayReport> replay_flight_log(const FlightLog& log, const std::string& 
     }
     if (!st.is_ok()) continue;
     if (const int64_t d = first_difference(out, r.output); d >= 0) {
-      mismatch(name + ": output[" + std::to_string(d) + "] = " + (static_cast<size_t>(d) < out.size() ? num(out[static_cast<size_t>(d)]) : "-") +
-               ", recorded " + (static_cast<size_t>(d) < r.output.size() ? num(r.output[static_cast<size_t>(d)]) : "-"));
+      mismatch(name + ": output[" + std::to_string(d) + "] = " + (static_cast<size_t>(d) < out.size() ? num(static_cast<double>(out[static_cast<size_t>(d)])) : "-") +
+               ", recorded " + (static_cast<size_t>(d) < r.output.size() ? num(static_cast<double>(r.output[static_cast<size_t>(d)])) : "-"));
     }
     bool open = true;
     Result<std::vector<robot::JointVector>> q = keypose_joints(r.output, r.traj_len, xyzw, r.observed_q, &open);
@@ -296,7 +296,7 @@ Result<ReplayReport> replay_flight_log(const FlightLog& log, const std::string& 
     } else if (const int m = first_joint_difference(t.q, want.q); m >= 0) {
       mismatch(name + ": measured joint " + std::to_string(m + 1) + " = " + num(t.q[m]) + ", recorded " + num(want.q[m]));
     } else if (!same(t.gripper_target, want.gripper_target)) {
-      mismatch(name + ": gripper target " + num(t.gripper_target) + ", recorded " + num(want.gripper_target));
+      mismatch(name + ": gripper target " + num(static_cast<double>(t.gripper_target)) + ", recorded " + num(static_cast<double>(want.gripper_target)));
     }
   }
   if (report.match && got.size() != log.ticks.size()) {
