@@ -118,6 +118,20 @@ void ControlLoop::take_chunks() noexcept {
   }
 }
 
+// The correction starts at this tick (u = 0) with the given offsets from
+// the path in position, velocity and acceleration, and fades to zero with
+// both derivatives over rejoin_ticks: a quintic in u = ticks / rejoin_ticks.
+void ControlLoop::seed_rejoin(const JointVector& e, const JointVector& de, const JointVector& dde) noexcept {
+  const double T = static_cast<double>(config_.rejoin_ticks) * motion::kTickSeconds;
+  for (int j = 0; j < kArmDof; ++j) {
+    const double e0 = e[j], v0 = de[j] * T, a0 = dde[j] * T * T;
+    rejoin_[j] = {e0, v0, 0.5 * a0, -10.0 * e0 - 6.0 * v0 - 1.5 * a0, 15.0 * e0 + 8.0 * v0 + 1.5 * a0,
+                  -6.0 * e0 - 3.0 * v0 - 0.5 * a0};
+  }
+  rejoining_ = true;
+  rejoin_start_ = tick_;
+}
+
 void ControlLoop::fire_gripper(double s) noexcept {
   while (next_gripper_ < active_.gripper_count && active_.gripper[next_gripper_].at_s <= s) {
     gripper_opening_ = gripper_opening_after(active_.gripper[next_gripper_].command, gripper_opening_);
@@ -186,19 +200,19 @@ targets::JointCommand ControlLoop::on_tick(const targets::RobotState& state, int
   // Missed ticks: start a correction from the carried-on command.
   if (elapsed > 1) history_ = motion::extrapolate(history_, elapsed - 1);
   if (elapsed > 1 && config_.rejoin_ticks > 0) {
-    const double dt = motion::kTickSeconds, T = static_cast<double>(config_.rejoin_ticks) * dt;
+    const double dt = motion::kTickSeconds;
+    JointVector e{}, de{}, dde{};
     for (int j = 0; j < kArmDof; ++j) {
       // This tick's command continuing the carried-on motion.
       const double v_next = history_.dq[j] + history_.ddq[j] * dt;
-      const double e0 = history_.q[j] + v_next * dt - q_c[j];
-      const double v0 = (v_next - dq_c[j]) * T, a0 = (history_.ddq[j] - ddq_c[j]) * T * T;
-      rejoin_[j] = {e0, v0, 0.5 * a0, -10.0 * e0 - 6.0 * v0 - 1.5 * a0, 15.0 * e0 + 8.0 * v0 + 1.5 * a0,
-                    -6.0 * e0 - 3.0 * v0 - 0.5 * a0};
+      e[j] = history_.q[j] + v_next * dt - q_c[j];
+      de[j] = v_next - dq_c[j];
+      dde[j] = history_.ddq[j] - ddq_c[j];
     }
-    rejoining_ = true;
-    rejoin_start_ = tick_;
+    seed_rejoin(e, de, dde);
     counters_.rejoins.fetch_add(1, std::memory_order_relaxed);
   }
+  const JointVector on_path = q_c;  // this tick's sample of what is followed, before any correction
   if (rejoining_) {
     const double u = static_cast<double>(tick_ - rejoin_start_) / static_cast<double>(config_.rejoin_ticks);
     if (u >= 1.0) {
@@ -223,6 +237,21 @@ targets::JointCommand ControlLoop::on_tick(const targets::RobotState& state, int
   }
   if (was_limited) counters_.limit_interventions.fetch_add(1, std::memory_order_relaxed);
   history_ = elapsed > 0 ? motion::next_history(limited, history_) : motion::CommandHistory{limited, {}, {}};
+  // The guard held the command back (a correction or a plan asked for more
+  // than the limits allow): from the command actually sent, plan the way
+  // back again. Tracking the old target through the guard alone is not a
+  // way back: its clamped jerk overshoots, and the trajectory may end while
+  // the arm is still off it.
+  if (was_limited && config_.rejoin_ticks > 0) {
+    JointVector e{}, de{}, dde{};
+    for (int j = 0; j < kArmDof; ++j) {
+      e[j] = history_.q[j] - on_path[j];
+      de[j] = history_.dq[j] - dq_c[j];
+      dde[j] = history_.ddq[j] - ddq_c[j];
+    }
+    seed_rejoin(e, de, dde);
+    counters_.rejoin_replans.fetch_add(1, std::memory_order_relaxed);
+  }
 
   TickRecord record;
   record.tick = tick_;
@@ -238,12 +267,15 @@ targets::JointCommand ControlLoop::on_tick(const targets::RobotState& state, int
 
   targets::JointCommand command;
   command.q = limited;
-  const bool at_rest = mode_ == ControlMode::kHold ||
-                       (mode_ == ControlMode::kFollow &&
-                        static_cast<double>(tick_ - active_.switch_tick) * motion::kTickSeconds >= active_.trajectory.duration());
-  // Not while a rejoin correction is still fading out: the command is not
-  // yet the trajectory's (the arm would stop off the goal).
-  command.motion_finished = at_rest && !rejoining_ && finish_requested_.load(std::memory_order_acquire);
+  const bool at_end = mode_ == ControlMode::kHold ||
+                      (mode_ == ControlMode::kFollow &&
+                       static_cast<double>(tick_ - active_.switch_tick) * motion::kTickSeconds >= active_.trajectory.duration());
+  // A motion ends with the command sent at rest (zero velocity and
+  // acceleration: it repeats the last two) on the end of what is followed,
+  // never while a correction still fades out or the guard holds it back.
+  bool sent_at_rest = !rejoining_;
+  for (int j = 0; j < kArmDof; ++j) sent_at_rest = sent_at_rest && history_.dq[j] == 0.0 && history_.ddq[j] == 0.0;
+  command.motion_finished = at_end && sent_at_rest && finish_requested_.load(std::memory_order_acquire);
   return command;
 }
 

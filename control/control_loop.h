@@ -19,11 +19,16 @@
 //      checked path without a step;
 //      refuse a non-finite command (hold the last one and brake); pass it
 //      through libfranka's rate limiter (motion/rate_limit.h), counting
-//      any change as a limit intervention;
+//      any change as a limit intervention; after a change, plan the
+//      correction again from the command actually sent (the same quintic),
+//      so the arm returns to the path instead of trailing it;
 //   5. fire the gripper actions the path has passed (into a mailbox the
 //      non-real-time gripper thread drains);
 //   6. record the tick in the TickLog and publish the loop's status for
 //      the planner (a seqlock of atomics).
+// A motion finishes (motion_finished, once requested) only at the end of
+// what is followed with the command sent at rest on it: no correction
+// left, zero velocity and acceleration (the command repeats).
 // After a stop, the caller writes the TickLog (error report).
 #pragma once
 
@@ -68,6 +73,9 @@ struct LoopCounters {
   std::atomic<int64_t> ticks{0}, missed_ticks{0}, overruns{0}, longest_stall_ticks{0};
   std::atomic<int64_t> chunks_switched{0}, chunks_stale{0}, chunks_mismatched{0};
   std::atomic<int64_t> limit_interventions{0}, non_finite_commands{0}, brakes{0}, gripper_actions{0}, rejoins{0};
+  // Ticks on which the guard changed the command and the way back to the
+  // path was planned again from the command sent.
+  std::atomic<int64_t> rejoin_replans{0};
   std::atomic<uint64_t> last_consumed_id{0};
 };
 
@@ -99,6 +107,7 @@ class ControlLoop final : public targets::TickHandler {
  private:
   void take_chunks() noexcept;
   void start_brake() noexcept;
+  void seed_rejoin(const robot::JointVector& e, const robot::JointVector& de, const robot::JointVector& dde) noexcept;
   void publish_status(const robot::JointVector& measured) noexcept;
   void fire_gripper(double s) noexcept;
 

@@ -208,6 +208,71 @@ TEST(ControlLoop, MissedTicksMidMotionAreRiddenOutWithoutALimitViolation) {
   }
 }
 
+// A gap of missed ticks anywhere in a keypose motion, also in a jerk phase
+// of the planned profile where the carried-on acceleration is far from the
+// trajectory's: the loop rejoins inside the limits and the motion ends only
+// once the command sent is the goal at rest (not where the trajectory ends
+// while the guard still holds the command back).
+TEST(ControlLoop, MissedTicksAnywhereInAKeyposeEndExactlyAtTheGoalAtRest) {
+  class OneGapPacer final : public targets::TickPacer {
+   public:
+    int at = 0, length = 1, calls = 0;
+    int wait_next_tick() noexcept override { return ++calls == at ? length : 1; }
+  };
+  for (RobotModel model : {RobotModel::kPanda, RobotModel::kFr3}) {
+    SCOPED_TRACE(robot::robot_model_name(model));
+    const JointVector goal = offset(robot::kReadyPose, 0.4, -0.3, 0.5, 0.2);
+    int runs = 0, gapped = 0, held_back = 0;
+    for (int length : {3, 4, 7}) {
+      for (int at = 20; at < 1400; at += 3) {
+        SCOPED_TRACE("gap of " + std::to_string(length) + " ticks at call " + std::to_string(at));
+        OneGapPacer pacer;
+        pacer.at = at;
+        pacer.length = length;
+        targets::SimConfig sim_config;
+        sim_config.model = model;
+        sim_config.pacer = &pacer;
+        targets::SimTarget sim(sim_config);
+        ControlLoop loop(LoopConfig{model});
+        ChunkPlanner planner(loop, PlannerConfig{model});
+        bool replanned = false;
+        ScriptedLoop driver(loop, [&](int64_t tick, const targets::RobotState& s) {
+          loop.heartbeat();
+          // A gap over the chunk's switch tick makes it stale: plan it again
+          // (as run_joint_move does).
+          const bool stale = loop.counters().chunks_stale.load() > 0 && loop.counters().chunks_switched.load() == 0 &&
+                             loop.chunks().size() == 0 && !replanned;
+          if (tick == 5 || stale) {
+            replanned = tick != 5;
+            SubmitResult r;
+            ASSERT_TRUE(planner.submit(std::span<const JointVector>(&goal, 1), tick, s.q, &r).is_ok());
+          }
+          if (loop.counters().chunks_switched.load() > 0) loop.request_finish();
+        }, 20000);
+        ASSERT_EQ(sim.run(driver), targets::TargetError::kNone)
+            << targets::target_error_name(sim.last_motion().error) << " joint " << sim.last_motion().joint;
+        ++runs;
+        if (pacer.calls < at) break;  // the motion ended before the gap: longer gaps end sooner too
+        ++gapped;
+        ASSERT_EQ(loop.counters().chunks_switched.load(), 1);
+        ASSERT_LT(driver.tick(), 20000) << "the loop never finished the motion";
+        ASSERT_LT(max_abs_diff(driver.commands.back(), goal), 1e-12) << "finished off the goal";
+        // At rest: the last commands repeat (zero velocity and acceleration).
+        ASSERT_EQ(driver.commands[driver.commands.size() - 2], driver.commands.back());
+        ASSERT_EQ(driver.commands[driver.commands.size() - 3], driver.commands.back());
+        if (loop.counters().rejoin_replans.load() > 0) ++held_back;
+      }
+    }
+    EXPECT_GT(gapped, 300) << runs << " runs";
+    // The hard case is covered: gaps after which the guard held the
+    // command back (a correction the limits did not allow) and the way
+    // back was planned again.
+    EXPECT_GT(held_back, 10) << gapped << " gapped runs";
+    std::printf("%s: %d runs with a gap, %d of them held back by the guard\n", robot::robot_model_name(model), gapped,
+                held_back);
+  }
+}
+
 TEST(ControlLoop, ASlowFirstInferenceStartsFromRestWithoutAJump) {
   targets::SimConfig sim_config;
   sim_config.initial_q = PolicyScript::reference(0.0);
