@@ -18,6 +18,7 @@ foreach(module
     test_export_verify
     test_training_losses
     test_training_model
+    test_training_canonical
     test_training_export)
   add_test(NAME python.${module}
            COMMAND ${I2A_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/run_unittest.py ${module}

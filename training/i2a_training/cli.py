@@ -60,6 +60,9 @@ def _train_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--dropout", type=float, default=d.dropout)
     p.add_argument("--no-augment", action="store_true", help="no scale-and-crop augmentation")
     p.add_argument("--limit-episodes", type=int, default=None)
+    p.add_argument("--canonical-yaw", action="store_true",
+                   help="hand yaw labels reduced by the fingers' and the object's symmetry "
+                        "(training/i2a_training/canonical.py)")
     _arch_args(p)
 
 
@@ -68,6 +71,7 @@ def _options(a, **extra) -> TrainOptions:
         data=a.data, chunks=a.chunks, lr=a.lr, seed=a.seed, threads=a.threads,
         soft_weight=a.soft_weight, soft_rotation=a.soft_rotation, dropout=a.dropout,
         augment=not a.no_augment, limit_episodes=a.limit_episodes,
+        canonical_yaw=a.canonical_yaw,
         architecture=a.architecture, embedding_dim=a.embedding_dim, num_heads=a.heads,
         nhist=a.nhist, backbone_width=a.backbone_width, backbone_layers=tuple(a.backbone_layers),
         vl_attention_layers=a.vl_layers, gripper_context_layers=a.gripper_layers,
@@ -88,7 +92,7 @@ def export_command(checkpoint: str, out_dir: str, policy: str, cfg_dict: dict) -
 
 
 def cmd_train(a, argv) -> int:
-    o = _options(a, out=a.out, steps=a.steps, max_minutes=a.max_minutes,
+    o = _options(a, out=a.out, steps=a.steps, bounds_file=a.bounds, max_minutes=a.max_minutes,
                  checkpoint_every=a.checkpoint_every, snapshot_every=a.snapshot_every,
                  eval_data=a.eval_data,
                  eval_episodes=a.eval_episodes, eval_seed=a.eval_seed, resume=a.resume,
@@ -121,7 +125,8 @@ def cmd_eval(a) -> int:
         rep = json.load(f)
     from i2a_reference.config import config_from_dict
     cfg = config_from_dict(rep["config"])
-    held = load_demonstrations(a.data, a.episodes)
+    canonical = bool(rep.get("training", {}).get("canonical_yaw", False)) or a.canonical_yaw
+    held = load_demonstrations(a.data, a.episodes, canonical)
     res = evaluate(sd, cfg, held, a.seed)
     res["iteration"] = it
     print(json.dumps(res, indent=1))
@@ -176,6 +181,8 @@ def build_parser() -> argparse.ArgumentParser:
     t.add_argument("--eval-episodes", type=int, default=None)
     t.add_argument("--eval-seed", type=int, default=0)
     t.add_argument("--resume", help="official checkpoint to continue from")
+    t.add_argument("--bounds", help="workspace bounds .npy to use instead of the data's (a resumed "
+                                    "run's own bounds.npy)")
     t.add_argument("--export", metavar="POLICY", help="also write this policy file with i2a-export")
     t.add_argument("--no-progress", action="store_true")
     e = sub.add_parser("eval", help="held-out errors of a checkpoint")
@@ -184,6 +191,8 @@ def build_parser() -> argparse.ArgumentParser:
     e.add_argument("--data", required=True)
     e.add_argument("--episodes", type=int, default=None)
     e.add_argument("--seed", type=int, default=0)
+    e.add_argument("--canonical-yaw", action="store_true",
+                   help="score against canonical yaw labels (implied when the report's run used them)")
     e.add_argument("--threads", type=int, default=2)
     b = sub.add_parser("bench", help="seconds per training step of a configuration")
     _train_args(b)

@@ -33,6 +33,8 @@ import numpy as np
 import torch
 import torch.nn.functional as F
 
+from .canonical import canonical_episode_arrays, read_symmetry_order
+
 CHUNK = 5  # max_episode_length of the official configuration
 
 
@@ -75,24 +77,35 @@ def _load(path: str, shape: Optional[Sequence[Optional[int]]], dtype) -> np.ndar
     return a
 
 
-def load_episode(d: str) -> Episode:
+def load_episode(d: str, canonical_yaw: bool = False) -> Episode:
+    """canonical_yaw: the keyposes' and states' hand yaws as canonical.py
+    defines them (and the soft loss's target following them)."""
     rgb = _load(os.path.join(d, "rgb.npy"), (None, 3, None, None), np.uint8)
     k, _, h, w = rgb.shape
     if k < 1 or h != w:
         raise DataError(f"{d}/rgb.npy: expected K >= 1 square images, got shape {rgb.shape}")
+    action = _load(os.path.join(d, "action.npy"), (k, 8), np.float32)
+    gripper = _load(os.path.join(d, "gripper.npy"), (k, 8), np.float32)
+    t_obj_origin = _load(os.path.join(d, "t_obj_origin.npy"), (4, 4), np.float32)
+    if canonical_yaw:
+        try:
+            order = read_symmetry_order(d)
+        except (OSError, ValueError, KeyError) as err:
+            raise DataError(f"{d}: {err}") from err
+        action, gripper, t_obj_origin = canonical_episode_arrays(action, gripper, t_obj_origin, order)
     return Episode(
         name=os.path.basename(d.rstrip("/")), rgb=rgb,
         xyz=_load(os.path.join(d, "xyz.npy"), (k, 3, h, w), np.float32),
-        action=_load(os.path.join(d, "action.npy"), (k, 8), np.float32),
-        gripper=_load(os.path.join(d, "gripper.npy"), (k, 8), np.float32),
+        action=action, gripper=gripper,
         goal_rgb=_load(os.path.join(d, "goal_rgb.npy"), (3, h, w), np.float32),
         goal_xyz=_load(os.path.join(d, "goal_xyz.npy"), (3, h, w), np.float32),
         t_obj=_load(os.path.join(d, "t_obj.npy"), (4, 4), np.float32),
-        t_obj_origin=_load(os.path.join(d, "t_obj_origin.npy"), (4, 4), np.float32),
+        t_obj_origin=t_obj_origin,
         instruction=int(_load(os.path.join(d, "instruction.npy"), (1,), np.int64)[0]))
 
 
-def load_demonstrations(root: str, limit: Optional[int] = None) -> Demonstrations:
+def load_demonstrations(root: str, limit: Optional[int] = None,
+                        canonical_yaw: bool = False) -> Demonstrations:
     ep_root = os.path.join(root, "episodes")
     if not os.path.isdir(ep_root):
         raise DataError(f"{root}: no 'episodes' folder (expected the output of i2a-world demos)")
@@ -102,7 +115,7 @@ def load_demonstrations(root: str, limit: Optional[int] = None) -> Demonstration
     if not names:
         raise DataError(f"{ep_root}: no episodes")
     instructions = _load(os.path.join(root, "instructions.npy"), (None, None, None), np.float32)
-    episodes = [load_episode(os.path.join(ep_root, n)) for n in names]
+    episodes = [load_episode(os.path.join(ep_root, n), canonical_yaw) for n in names]
     size = episodes[0].rgb.shape[-1]
     for e in episodes:
         if e.rgb.shape[-1] != size:

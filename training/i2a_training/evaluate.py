@@ -5,7 +5,8 @@ demonstration's own keyframe history (teacher forcing, as in training and as
 the official validation does). The policy runs in eval mode (BatchNorm
 running statistics, no dropout) through `run_policy` with its 100-step DDPM
 sampler, seeded. Errors per sample: position |p - p*| (m), rotation angle
-2 acos |<q, q*>| (rad, sign-symmetric; no gripper symmetry is removed),
+2 acos |<q, q*>| (rad, sign-symmetric; no gripper symmetry is removed), and
+the same modulo the fingers' half turn about the hand's z axis,
 openness correct when (prob >= 0.5) == (target > 0.5).
 """
 
@@ -19,6 +20,7 @@ import torch
 from i2a_reference.config import PolicyConfig
 from i2a_reference.model import run_policy
 
+from .canonical import rotation_errors
 from .data import Demonstrations, all_frames
 
 
@@ -51,6 +53,7 @@ def evaluate(tensors: Dict[str, torch.Tensor], cfg: PolicyConfig, demos: Demonst
     qp = pred[:, 3:7] / np.linalg.norm(pred[:, 3:7], axis=1, keepdims=True)
     qt = tgt[:, 3:7] / np.linalg.norm(tgt[:, 3:7], axis=1, keepdims=True)
     rot = 2 * np.arccos(np.clip(np.abs(np.sum(qp * qt, axis=1)), 0.0, 1.0))
+    _, rot_half = rotation_errors(qp, qt)
     opn = (pred[:, 7] >= 0.5) == (tgt[:, 7] > 0.5)
     # Keyframe index within its episode (every episode has the same count).
     per_ep = demos.episodes[0].action.shape[0]
@@ -61,10 +64,13 @@ def evaluate(tensors: Dict[str, torch.Tensor], cfg: PolicyConfig, demos: Demonst
         if np.any(sel):
             per_key[str(k)] = {"position_m_median": float(np.median(pos[sel])),
                                "rotation_rad_median": float(np.median(rot[sel])),
+                               "rotation_modulo_half_turn_rad_median": float(np.median(rot_half[sel])),
                                "openness_accuracy": float(np.mean(opn[sel]))}
     return {"samples": int(n), "episodes": len(demos.episodes), "sampler_steps": cfg.inference_steps,
             "seed": int(seed), "position_m": _stats(pos), "rotation_rad": _stats(rot),
             "position_within_1cm": float(np.mean(pos < 0.01)),
             "position_within_2cm": float(np.mean(pos < 0.02)),
             "rotation_within_10deg": float(np.mean(rot < np.deg2rad(10))),
+            "rotation_modulo_half_turn_rad": _stats(rot_half),
+            "rotation_modulo_half_turn_within_10deg": float(np.mean(rot_half < np.deg2rad(10))),
             "openness_accuracy": float(np.mean(opn)), "per_keyframe": per_key}

@@ -50,6 +50,8 @@ class TrainOptions:
     soft_rotation: str = "intent"
     dropout: float = 0.1
     augment: bool = True
+    canonical_yaw: bool = False          # canonical.py: one hand yaw per grasp
+    bounds_file: Optional[str] = None    # workspace bounds from a file (a resumed run keeps its own)
     scale_range: tuple = (0.75, 1.25)
     bounds_buffer: float = 0.04
     checkpoint_every: int = 250
@@ -129,8 +131,8 @@ def training_step(params, cfg: PolicyConfig, batch: Dict[str, torch.Tensor], bou
 class Progress:
     """A one-line progress bar on stderr, redrawn at most every `period` s."""
 
-    def __init__(self, total: int, enabled: bool, period: float = 2.0):
-        self.total, self.enabled, self.period = total, enabled, period
+    def __init__(self, total: int, enabled: bool, period: float = 2.0, start: int = 0):
+        self.total, self.enabled, self.period, self.first = total, enabled, period, start
         self.start = time.monotonic()
         self.last = 0.0
 
@@ -140,7 +142,7 @@ class Progress:
             return
         self.last = now
         el = now - self.start
-        rate = step / el if el > 0 else 0.0
+        rate = (step - self.first) / el if el > 0 else 0.0
         eta = (self.total - step) / rate if rate > 0 else float("inf")
         frac = step / max(self.total, 1)
         bar = "#" * int(30 * frac) + "-" * (30 - int(30 * frac))
@@ -164,8 +166,13 @@ def train(o: TrainOptions, command: Optional[List[str]] = None) -> Dict:
     setup_determinism(o.threads)
     os.makedirs(o.out, exist_ok=True)
     wall0 = time.time()
-    demos = load_demonstrations(o.data, o.limit_episodes)
-    bounds_np = workspace_bounds(demos, o.bounds_buffer)
+    demos = load_demonstrations(o.data, o.limit_episodes, o.canonical_yaw)
+    if o.bounds_file:
+        bounds_np = np.load(o.bounds_file).astype(np.float64)
+        if bounds_np.shape != (2, 3) or not np.all(np.isfinite(bounds_np)) or np.any(bounds_np[0] >= bounds_np[1]):
+            raise ValueError(f"{o.bounds_file}: expected (2, 3) finite bounds with min < max, got {bounds_np}")
+    else:
+        bounds_np = workspace_bounds(demos, o.bounds_buffer)
     np.save(os.path.join(o.out, "bounds.npy"), bounds_np)
     cfg = policy_config(o, demos.image_size, demos.instructions.shape[1:], bounds_np)
     bounds = torch.tensor(bounds_np)
@@ -187,7 +194,7 @@ def train(o: TrainOptions, command: Optional[List[str]] = None) -> Dict:
                            o.scale_range if o.augment else None)
 
     history: Dict[str, List[float]] = {"step": []}
-    progress = Progress(o.steps, o.progress)
+    progress = Progress(o.steps, o.progress, start=start_iter)
     ck_path = os.path.join(o.out, "checkpoint.pth")
     step = start_iter
     t_train0 = time.monotonic()
@@ -255,7 +262,7 @@ def train(o: TrainOptions, command: Optional[List[str]] = None) -> Dict:
                                                   f"{cfg.architecture} F={cfg.embedding_dim} "
                                                   f"{demos.image_size}px, {step} steps")
     if o.eval_data:
-        held = load_demonstrations(o.eval_data, o.eval_episodes)
+        held = load_demonstrations(o.eval_data, o.eval_episodes, o.canonical_yaw)
         t0 = time.monotonic()
         report["held_out"] = evaluate(params, cfg, held, o.eval_seed)
         report["held_out"]["data"] = dataset_summary(held)
