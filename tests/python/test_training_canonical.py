@@ -160,3 +160,36 @@ class CanonicalYaw(unittest.TestCase):
 
 if __name__ == "__main__":
     unittest.main()
+
+
+class HistoryNoise(unittest.TestCase):
+    """ChunkSampler's history noise: only the positions of reached states
+    (keyframe >= 1) move, by the seeded draw; targets, images, the initial
+    state and the quaternions stay; the same seed gives the same batch."""
+
+    def test_noise_on_reached_states_only(self):
+        from i2a_training.data import ChunkSampler, load_demonstrations
+        with tempfile.TemporaryDirectory() as d:
+            write_synthetic_demos(d, episodes=3, size=16)
+            demos = load_demonstrations(d)
+            plain = ChunkSampler(demos, 3, 4, seed=5, scale_range=None).batch()
+            noisy = ChunkSampler(demos, 3, 4, seed=5, scale_range=None, history_noise=0.01).batch()
+            again = ChunkSampler(demos, 3, 4, seed=5, scale_range=None, history_noise=0.01).batch()
+            for k in plain:
+                if k != "history":
+                    self.assertTrue(bool((plain[k] == noisy[k]).all()), k)
+            np.testing.assert_array_equal(noisy["history"].numpy(), again["history"].numpy())
+            diff = (noisy["history"] - plain["history"]).numpy()
+            np.testing.assert_array_equal(diff[..., 3:], 0.0)
+            # A history row equal to the episode's initial state (keyframe 0) is exact.
+            starts = np.stack([e.gripper[0] for e in demos.episodes])
+            is_start = np.array([[any(np.array_equal(r, s) for s in starts) for r in h]
+                                 for h in plain["history"].numpy()])
+            self.assertTrue(is_start.any() and (~is_start).any())
+            self.assertTrue(np.all(diff[is_start] == 0.0))
+            moved = np.abs(diff[~is_start][:, :3])
+            self.assertTrue(np.all(moved > 0.0))
+            self.assertLess(float(moved.std()), 0.02)
+            self.assertGreater(float(moved.std()), 0.002)
+            with self.assertRaisesRegex(ValueError, "history noise"):
+                ChunkSampler(demos, 3, 4, seed=5, history_noise=float("nan"))

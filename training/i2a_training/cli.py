@@ -60,6 +60,8 @@ def _train_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--dropout", type=float, default=d.dropout)
     p.add_argument("--no-augment", action="store_true", help="no scale-and-crop augmentation")
     p.add_argument("--limit-episodes", type=int, default=None)
+    p.add_argument("--history-noise", type=float, default=0.0, metavar="M",
+                   help="std (m) of Gaussian noise on the history's reached positions (closed-loop errors)")
     p.add_argument("--canonical-yaw", action="store_true",
                    help="hand yaw labels reduced by the fingers' and the object's symmetry "
                         "(training/i2a_training/canonical.py)")
@@ -71,7 +73,7 @@ def _options(a, **extra) -> TrainOptions:
         data=a.data, chunks=a.chunks, lr=a.lr, seed=a.seed, threads=a.threads,
         soft_weight=a.soft_weight, soft_rotation=a.soft_rotation, dropout=a.dropout,
         augment=not a.no_augment, limit_episodes=a.limit_episodes,
-        canonical_yaw=a.canonical_yaw,
+        canonical_yaw=a.canonical_yaw, history_noise=a.history_noise,
         architecture=a.architecture, embedding_dim=a.embedding_dim, num_heads=a.heads,
         nhist=a.nhist, backbone_width=a.backbone_width, backbone_layers=tuple(a.backbone_layers),
         vl_attention_layers=a.vl_layers, gripper_context_layers=a.gripper_layers,

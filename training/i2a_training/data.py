@@ -185,8 +185,12 @@ def crop_params(rng: np.random.Generator, size: int, scale_range) -> Optional[tu
 
 
 def episode_frames(demos: Demonstrations, e: Episode, frames: Sequence[int], nhist: int,
-                   crop: Optional[tuple] = None) -> Dict[str, torch.Tensor]:
-    """The policy's training inputs for `frames` of one episode (one chunk)."""
+                   crop: Optional[tuple] = None,
+                   history_offsets: Optional[np.ndarray] = None) -> Dict[str, torch.Tensor]:
+    """The policy's training inputs for `frames` of one episode (one chunk).
+
+    history_offsets: (len(frames), nhist, 3) metres added to the history's
+    positions (ChunkSampler's history noise), or None."""
     m = len(frames)
     front = torch.from_numpy(e.rgb[list(frames)].astype(np.float32) / np.float32(255.0))
     goal = torch.from_numpy(e.goal_rgb).unsqueeze(0).expand(m, -1, -1, -1)
@@ -199,6 +203,9 @@ def episode_frames(demos: Demonstrations, e: Episode, frames: Sequence[int], nhi
         both = scale_and_crop(both, *crop).reshape((n, cams, 6) + tuple(rgb.shape[-2:]))
         rgb, pcd = both[:, :, :3].contiguous(), both[:, :, 3:].contiguous()
     hist = np.stack([e.gripper[history_indices(i, nhist)] for i in frames])
+    if history_offsets is not None:
+        hist = hist.copy()
+        hist[..., :3] += history_offsets.astype(np.float32)
     instr = torch.from_numpy(demos.instructions[e.instruction]).unsqueeze(0).expand(m, -1, -1)
     return {"rgb": rgb.contiguous(), "pcd": pcd.contiguous(),
             "history": torch.from_numpy(hist),
@@ -221,9 +228,20 @@ class ChunkSampler:
     """
 
     def __init__(self, demos: Demonstrations, nhist: int, chunks: int, seed: int,
-                 scale_range=(0.75, 1.25)):
+                 scale_range=(0.75, 1.25), history_noise: float = 0.0):
         self.demos, self.nhist, self.chunks = demos, nhist, chunks
         self.scale_range = scale_range
+        # Closed loop, the history holds the states the policy itself reached,
+        # a centimetre or two off the expert's keyposes; with exact states the
+        # policy learns to copy the last one (grasp = pre-grasp - 10 cm) and
+        # inherits that error. N(0, history_noise^2) per axis on every state
+        # the robot reached (keyframe >= 1; the initial state is exact).
+        self.history_noise = float(history_noise)
+        if not (0.0 <= self.history_noise < 1.0):
+            raise ValueError(f"history noise {history_noise}: expected a std in metres in [0, 1)")
+        # Its own stream, so that the batches' episodes, chunks and crops are
+        # the same with and without it.
+        self.noise_rng = np.random.Generator(np.random.PCG64(np.random.SeedSequence([seed, 0x6869])))
         self.rng = np.random.Generator(np.random.PCG64(seed))
         self._order: List[int] = []
 
@@ -239,7 +257,13 @@ class ChunkSampler:
             k = e.action.shape[0]
             c = int(self.rng.integers(0, int(math.ceil(k / CHUNK))))
             crop = crop_params(self.rng, self.demos.image_size, self.scale_range)
-            parts.append(episode_frames(self.demos, e, chunk_frames(k, c), self.nhist, crop))
+            frames = chunk_frames(k, c)
+            offsets = None
+            if self.history_noise > 0:
+                offsets = self.noise_rng.normal(0.0, self.history_noise, (len(frames), self.nhist, 3))
+                reached = np.array([[j >= 1 for j in history_indices(i, self.nhist)] for i in frames])
+                offsets *= reached[..., None]
+            parts.append(episode_frames(self.demos, e, frames, self.nhist, crop, offsets))
         return collate(parts)
 
 

@@ -51,6 +51,7 @@ class TrainOptions:
     dropout: float = 0.1
     augment: bool = True
     canonical_yaw: bool = False          # canonical.py: one hand yaw per grasp
+    history_noise: float = 0.0           # metres (std per axis) on the reached states of the history
     bounds_file: Optional[str] = None    # workspace bounds from a file (a resumed run keeps its own)
     scale_range: tuple = (0.75, 1.25)
     bounds_buffer: float = 0.04
@@ -191,7 +192,7 @@ def train(o: TrainOptions, command: Optional[List[str]] = None) -> Dict:
             g["lr"] = o.lr
     torch.manual_seed(o.seed + start_iter)
     sampler = ChunkSampler(demos, cfg.nhist, o.chunks, o.seed + start_iter,
-                           o.scale_range if o.augment else None)
+                           o.scale_range if o.augment else None, o.history_noise)
 
     history: Dict[str, List[float]] = {"step": []}
     progress = Progress(o.steps, o.progress, start=start_iter)
