@@ -193,3 +193,24 @@ class HistoryNoise(unittest.TestCase):
             self.assertGreater(float(moved.std()), 0.002)
             with self.assertRaisesRegex(ValueError, "history noise"):
                 ChunkSampler(demos, 3, 4, seed=5, history_noise=float("nan"))
+
+
+class LabelStatistics(unittest.TestCase):
+    def test_counts_half_turns_per_symmetry(self):
+        with tempfile.TemporaryDirectory() as d:
+            b = math.atan2(0.0, 0.5)  # bearing of (0.2, 0) from the base: 0
+            for i, (shape, dims, yaws) in enumerate([
+                    ("box", [0.02, 0.03, 0.05, 0], [0.1, 0.1, 0.1, 0.1 + math.pi, 0.1 + math.pi, 0.1 + math.pi]),
+                    ("cylinder", [0.02, 0, 0.07, 0], [0.5] * 6)]):
+                e = os.path.join(d, "episodes", f"{i:06d}")
+                os.makedirs(e)
+                np.save(os.path.join(e, "action.npy"), np.stack([row(0.2, 0.0, 0.9, b + y) for y in yaws]))
+                with open(os.path.join(e, "episode.json"), "w") as f:
+                    json.dump({"objects": [{"shape": shape, "role": "action", "dims": dims}]}, f)
+            s = c.label_statistics(d)
+            self.assertEqual(s["2"]["episodes"], 1)
+            self.assertAlmostEqual(s["2"]["keyposes_half_turn_off"], 0.5)
+            self.assertEqual(s["2"]["episodes_grasp_and_place_turned_differently"], 1.0)
+            self.assertAlmostEqual(s["continuous"]["keyposes_other_turn_off"], 1.0)
+            self.assertAlmostEqual(s["continuous"]["other_turn_median_deg"], math.degrees(0.5), places=3)
+            self.assertEqual(s["continuous"]["episodes_grasp_and_place_turned_differently"], 0.0)

@@ -191,3 +191,44 @@ def rotation_errors(pred_q: np.ndarray, target_q: np.ndarray):
 
 def order_name(order: int) -> str:
     return "continuous" if order == CONTINUOUS else str(order)
+
+
+def label_statistics(root: str) -> dict:
+    """How far the expert's hand yaws are from the canonical ones, per object
+    symmetry: the fraction of keyposes a half turn, a quarter turn or another
+    turn away, and of episodes whose grasp and place turn differently (the
+    diagnosis in docs/training.md; `i2a-train labels`)."""
+    ep_root = os.path.join(root, "episodes")
+    if not os.path.isdir(ep_root):
+        raise FileNotFoundError(f"{root}: no 'episodes' folder (expected the output of i2a-world demos)")
+    stats: dict = {}
+    for name in sorted(os.listdir(ep_root)):
+        d = os.path.join(ep_root, name)
+        if not os.path.isdir(d):
+            continue
+        order = read_symmetry_order(d)
+        action = np.load(os.path.join(d, "action.npy")).astype(np.float64)
+        turns = [abs(canonical_turn(quat_to_matrix(r[3:7]), r[:3], order)) for r in action]
+        s = stats.setdefault(order_name(order), {"episodes": 0, "keyposes": 0, "half_turn": 0,
+                                                 "quarter_turn": 0, "other": [], "grasp_place_differ": 0})
+        s["episodes"] += 1
+        s["keyposes"] += len(turns)
+        for t in turns:
+            if abs(t - math.pi) < 1e-3:
+                s["half_turn"] += 1
+            elif abs(t - math.pi / 2) < 1e-3:
+                s["quarter_turn"] += 1
+            elif t > 1e-3:
+                s["other"].append(t)
+        if len(turns) > PLACE and abs(turns[GRASP] - turns[PLACE]) > 1e-3:
+            s["grasp_place_differ"] += 1
+    out = {}
+    for k, s in stats.items():
+        n = max(s["keyposes"], 1)
+        out[k] = {"episodes": s["episodes"], "keyposes": s["keyposes"],
+                  "keyposes_half_turn_off": s["half_turn"] / n,
+                  "keyposes_quarter_turn_off": s["quarter_turn"] / n,
+                  "keyposes_other_turn_off": len(s["other"]) / n,
+                  "other_turn_median_deg": math.degrees(float(np.median(s["other"]))) if s["other"] else 0.0,
+                  "episodes_grasp_and_place_turned_differently": s["grasp_place_differ"] / max(s["episodes"], 1)}
+    return out

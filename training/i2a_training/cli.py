@@ -1,5 +1,5 @@
 """i2a-train: train / evaluate / time a policy on the simulated world's
-demonstrations (docs/training.md)."""
+demonstrations, and count their hand-yaw labels (docs/training.md)."""
 
 from __future__ import annotations
 
@@ -196,6 +196,8 @@ def build_parser() -> argparse.ArgumentParser:
     e.add_argument("--canonical-yaw", action="store_true",
                    help="score against canonical yaw labels (implied when the report's run used them)")
     e.add_argument("--threads", type=int, default=2)
+    lb = sub.add_parser("labels", help="the expert's hand yaws against the canonical ones (canonical.py)")
+    lb.add_argument("--data", required=True)
     b = sub.add_parser("bench", help="seconds per training step of a configuration")
     _train_args(b)
     b.add_argument("--warmup", type=int, default=3)
@@ -210,4 +212,8 @@ def main(argv: Optional[List[str]] = None) -> int:
         return cmd_train(a, argv)
     if a.command == "eval":
         return cmd_eval(a)
+    if a.command == "labels":
+        from .canonical import label_statistics
+        print(json.dumps(label_statistics(a.data), indent=1))
+        return 0
     return cmd_bench(a)
