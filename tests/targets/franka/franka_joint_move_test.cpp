@@ -206,11 +206,17 @@ TEST(FrankaJointMove, AReflexMidMotionIsItsLibfrankaNameWithTheLastTicks) {
       << r.status.message();
   EXPECT_NE(libfranka_message.find("reflex"), std::string::npos) << libfranka_message;
   EXPECT_EQ(server.counters().stop_moves, 1);  // libfranka cancels the aborted motion
-  // The last ticks: 50, the last one the command the robot applied last
-  // (the reflex came with the next state, so no later command was computed).
+  // The last ticks: 50, ending with the command the robot applied last (the
+  // reflex came with the next state) or, if that one arrived late and was
+  // lost, one or two after it.
   ASSERT_EQ(r.last_ticks.size(), 50u);
   ASSERT_FALSE(server.commands().empty());
-  EXPECT_EQ(r.last_ticks.back().q_c, server.commands().back().q_c);
+  int from_end = -1;
+  for (int k = 0; k < 50 && from_end < 0; ++k) {
+    if (r.last_ticks[static_cast<size_t>(49 - k)].q_c == server.commands().back().q_c) from_end = k;
+  }
+  EXPECT_GE(from_end, 0) << "the robot's last command is not among the report's last ticks";
+  EXPECT_LE(from_end, server.counters().late_commands > 0 ? 2 : 0);
   EXPECT_NE(r.last_ticks.back().q_c, robot::kReadyPose);  // it was moving
   // Up to the reflex, inside the limits.
   const Status stream = check_command_stream(kModel, server.commands(), robot::kReadyPose, nullptr);
