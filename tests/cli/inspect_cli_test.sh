@@ -4,19 +4,7 @@
 # usage: inspect_cli_test.sh I2A_BINARY
 set -u
 i2a=$1
-dir=$(mktemp -d)
-trap 'rm -rf "$dir"' EXIT
-failures=0
-check() {  # check NAME EXPECTED_EXIT EXPECTED_TEXT COMMAND...
-  local name=$1 want_rc=$2 want_text=$3; shift 3
-  local out rc
-  out=$("$@" 2>&1); rc=$?
-  if [ "$rc" -ne "$want_rc" ] || ! grep -qF -- "$want_text" <<<"$out"; then
-    echo "FAIL $name: exit $rc (want $want_rc), output:"; echo "$out" | head -5; failures=$((failures + 1))
-  else
-    echo "ok   $name"
-  fi
-}
+source "$(dirname "${BASH_SOURCE[0]}")/lib.sh"
 
 check synth_small 0 "wrote $dir/small.i2a: small config, imagine2act, seed 3" "$i2a" synth --config small --seed 3 -o "$dir/small.i2a"
 check synth_deterministic 0 "" cmp "$dir/small.i2a" <("$i2a" synth --config small --seed 3 -o "$dir/again.i2a" >/dev/null && cat "$dir/again.i2a")
@@ -37,4 +25,4 @@ check inspect_usage 2 "usage: i2a inspect" "$i2a" inspect
 check synth_bad_config 2 "unknown --config 'huge'" "$i2a" synth --config huge -o "$dir/x.i2a"
 check unknown_command 2 "unknown command 'frobnicate'" "$i2a" frobnicate
 
-[ "$failures" -eq 0 ] || { echo "$failures check(s) failed"; exit 1; }
+finish

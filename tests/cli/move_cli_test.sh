@@ -8,20 +8,8 @@
 set -u
 i2a=$1
 make_inputs=$2
-dir=$(mktemp -d)
-trap 'rm -rf "$dir"' EXIT
+source "$(dirname "${BASH_SOURCE[0]}")/lib.sh"
 "$make_inputs" "$dir" || { echo "FAIL: make_check_inputs"; exit 1; }
-failures=0
-check() {  # check NAME EXPECTED_EXIT EXPECTED_TEXT COMMAND...
-  local name=$1 want_rc=$2 want_text=$3; shift 3
-  local out rc
-  out=$("$@" 2>&1); rc=$?
-  if [ "$rc" -ne "$want_rc" ] || ! grep -qF -- "$want_text" <<<"$out"; then
-    echo "FAIL $name: exit $rc (want $want_rc), output:"; echo "$out" | head -8; failures=$((failures + 1))
-  else
-    echo "ok   $name"
-  fi
-}
 near="0.2,-0.685,0,-2.356,0,1.571,0.785"
 check move_sim 0 "moved sim (panda) from 0.0000,-0.7854,0.0000,-2.3562,0.0000,1.5708,0.7854 to 0.2000,-0.6850" \
   "$i2a" move --to "$near" --rt off
@@ -41,5 +29,4 @@ check move_missing_scene 1 "$dir/none.npy" "$i2a" move --to "$near" --scene "$di
 check move_franka_needs_ip 2 "--target franka needs --robot-ip" "$i2a" move --target franka --to "$near"
 # Without libfranka: how to build it; with it, no robot answers at this address.
 check move_franka_unreachable 1 "i2a move:" "$i2a" move --target franka --robot-ip 127.0.0.1 --to "$near" --rt off
-if [ "$failures" -ne 0 ]; then echo "$failures failure(s)"; exit 1; fi
-echo "all passed"
+finish

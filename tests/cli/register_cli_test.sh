@@ -6,23 +6,7 @@
 # usage: register_cli_test.sh I2A_BINARY
 set -u
 i2a=$1
-dir=$(mktemp -d)
-trap 'rm -rf "$dir"' EXIT
-failures=0
-check() {  # check NAME EXPECTED_EXIT EXPECTED_TEXT COMMAND...
-  local name=$1 want_rc=$2 want_text=$3; shift 3
-  local out rc
-  out=$("$@" 2>&1); rc=$?
-  if [ "$rc" -ne "$want_rc" ] || ! grep -qF -- "$want_text" <<<"$out"; then
-    echo "FAIL $name: exit $rc (want $want_rc), output:"; echo "$out" | head -5; failures=$((failures + 1))
-  else
-    echo "ok   $name"
-  fi
-}
-expect() {  # expect NAME CONDITION_TEXT TEST...
-  local name=$1; shift
-  if "$@"; then echo "ok   $name"; else echo "FAIL $name"; failures=$((failures + 1)); fi
-}
+source "$(dirname "${BASH_SOURCE[0]}")/lib.sh"
 
 # ASCII PLY from "x y z" lines on stdin.
 ply() {
@@ -93,4 +77,4 @@ check usage_missing 2 "usage: i2a register" "$i2a" register --source "$dir/l_src
 check usage_unknown 2 "unknown argument '--frob'" "$i2a" register --frob 1
 check usage_bad_number 2 "--inlier-distance: expected a positive number" "$i2a" register --source a --target b --out c --inlier-distance -1
 
-[ "$failures" -eq 0 ] || { echo "$failures check(s) failed"; exit 1; }
+finish

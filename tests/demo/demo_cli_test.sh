@@ -10,54 +10,50 @@
 #   - with the committed demo policy (when present): one episode through
 #     the C++ runtime, and its replay (the engine re-run bit for bit).
 # usage: demo_cli_test.sh I2A_BINARY SOURCE_DIR
-set -euo pipefail
+set -u
 i2a=$1
 src=$2
-tmp=$(mktemp -d)
-trap 'rm -rf "$tmp"' EXIT
-fail() { echo "FAIL: $*"; exit 1; }
+source "$(dirname "${BASH_SOURCE[0]}")/../cli/lib.sh"
+# i2a demo ARGS... with its stdout (the summary, last line `success: K/N`)
+# in OUT and its stderr after it in OUT.err; both printed, the exit kept.
+demo_to() {
+  local out=$1; shift
+  "$i2a" demo "$@" >"$out" 2>"$out.err"; local rc=$?
+  cat "$out" "$out.err"
+  return $rc
+}
 
-"$i2a" demo --oracle --keyposes 4 --episodes 1 --seed 1000 --lockstep --rt off --out "$tmp/oracle" >"$tmp/out.txt" 2>"$tmp/err.txt" ||
-  { cat "$tmp/out.txt" "$tmp/err.txt"; fail "i2a demo --oracle exited $?"; }
-cat "$tmp/out.txt"
+check oracle_demo 0 "" demo_to "$dir/out.txt" --oracle --keyposes 4 --episodes 1 --seed 1000 --lockstep --rt off --out "$dir/oracle"
+cat "$dir/out.txt"
 # Four keyposes (up to pre-place): the object is carried, not placed, so 0/1.
-[ "$(tail -1 "$tmp/out.txt")" = "success: 0/1" ] || fail "last line is '$(tail -1 "$tmp/out.txt")', expected 'success: 0/1'"
-grep -q "object still held" "$tmp/out.txt" || fail "the episode should end holding the object"
+expect oracle_last_line test "$(tail -1 "$dir/out.txt")" = "success: 0/1"
+check oracle_object_held 0 "object still held" cat "$dir/out.txt"
 for f in report.json tick_latency.png stage_latency.png episodes/000000.i2alog episodes/000000_initial.png \
          episodes/000000_goal.png episodes/000000_final.png episodes/000000_joints.png; do
-  [ -s "$tmp/oracle/$f" ] || fail "missing $f"
+  expect "oracle_wrote $f" test -s "$dir/oracle/$f"
 done
-grep -q '"successes":0' "$tmp/oracle/report.json" || fail "report.json does not say 0 successes"
+check oracle_report_json 0 '"successes":0' cat "$dir/oracle/report.json"
 
-"$i2a" replay "$tmp/oracle/episodes/000000.i2alog" >"$tmp/replay.txt" || { cat "$tmp/replay.txt"; fail "replay of the oracle episode"; }
-grep -q "every record matches" "$tmp/replay.txt" || fail "replay output: $(cat "$tmp/replay.txt")"
+check replay_oracle 0 "every record matches" "$i2a" replay "$dir/oracle/episodes/000000.i2alog"
 
-cp "$tmp/oracle/episodes/000000.i2alog" "$tmp/bad.i2alog"
-size=$(stat -c %s "$tmp/bad.i2alog")
-printf '\x5a' | dd of="$tmp/bad.i2alog" bs=1 seek=$((size / 2)) conv=notrunc status=none
-set +e
-"$i2a" replay "$tmp/bad.i2alog" >"$tmp/bad.txt" 2>&1
-code=$?
-set -e
-[ $code -eq 1 ] || fail "a corrupt log: exit $code, expected 1"
-grep -q "checksum mismatch" "$tmp/bad.txt" || fail "a corrupt log: $(cat "$tmp/bad.txt")"
+cp "$dir/oracle/episodes/000000.i2alog" "$dir/bad.i2alog"
+size=$(stat -c %s "$dir/bad.i2alog")
+printf '\x5a' | dd of="$dir/bad.i2alog" bs=1 seek=$((size / 2)) conv=notrunc status=none
+check replay_corrupt_log 1 "checksum mismatch" "$i2a" replay "$dir/bad.i2alog"
 
-set +e
-"$i2a" demo --episodes 0 >/dev/null 2>&1; [ $? -eq 2 ] || fail "--episodes 0 should be a usage error"
-"$i2a" demo --bogus >/dev/null 2>&1; [ $? -eq 2 ] || fail "an unknown argument should be a usage error"
-"$i2a" replay >/dev/null 2>&1; [ $? -eq 2 ] || fail "replay without a log should be a usage error"
-"$i2a" demo --scene rlbench --oracle --out "$tmp/rl" >/dev/null 2>"$tmp/rl.txt"; [ $? -eq 1 ] || fail "--scene rlbench should exit 1"
-"$i2a" demo --policy "$tmp/none.i2a" --out "$tmp/none" >/dev/null 2>"$tmp/none.txt"; [ $? -eq 1 ] || fail "a missing policy should exit 1"
-set -e
-grep -q "none.i2a" "$tmp/none.txt" || fail "the missing policy is not named: $(cat "$tmp/none.txt")"
+check usage_episodes_0 2 "" "$i2a" demo --episodes 0
+check usage_unknown_argument 2 "" "$i2a" demo --bogus
+check usage_replay_without_log 2 "" "$i2a" replay
+check rlbench_not_implemented 1 "" "$i2a" demo --scene rlbench --oracle --out "$dir/rl"
+check missing_policy_named 1 "none.i2a" "$i2a" demo --policy "$dir/none.i2a" --out "$dir/none"
 
 policy="$src/fixtures/demo_policy/policy.i2a"
 if [ -f "$policy" ]; then
-  "$i2a" demo --policy "$policy" --keyposes 2 --episodes 1 --seed 1000 --lockstep --rt off --out "$tmp/policy" >"$tmp/p.txt" 2>&1 ||
-    { cat "$tmp/p.txt"; fail "i2a demo with the demo policy"; }
-  tail -1 "$tmp/p.txt" | grep -Eq '^success: [01]/1$' || fail "last line: $(tail -1 "$tmp/p.txt")"
-  "$i2a" replay "$tmp/policy/episodes/000000.i2alog" >"$tmp/pr.txt" || { cat "$tmp/pr.txt"; fail "replay of the policy episode"; }
+  check policy_demo 0 "" demo_to "$dir/p.txt" --policy "$policy" --keyposes 2 --episodes 1 --seed 1000 --lockstep --rt off --out "$dir/policy"
+  cat "$dir/p.txt"
+  expect policy_last_line grep -Eq '^success: [01]/1$' <(tail -1 "$dir/p.txt")
+  check replay_policy 0 "" "$i2a" replay "$dir/policy/episodes/000000.i2alog"
 else
   echo "skip: no $policy (the demo policy is committed by the training part)"
 fi
-echo "demo CLI: all checks passed"
+finish

@@ -5,26 +5,8 @@
 set -u
 i2a=$1
 make_inputs=$2
-dir=$(mktemp -d)
-trap 'rm -rf "$dir"' EXIT
+source "$(dirname "${BASH_SOURCE[0]}")/../cli/lib.sh"
 "$make_inputs" "$dir" || { echo "FAIL: make_check_inputs"; exit 1; }
-failures=0
-check() {  # check NAME EXPECTED_EXIT EXPECTED_TEXT COMMAND...
-  local name=$1 want_rc=$2 want_text=$3; shift 3
-  local out rc
-  out=$("$@" 2>&1); rc=$?
-  if [ "$rc" -ne "$want_rc" ] || ! grep -qF -- "$want_text" <<<"$out"; then
-    echo "FAIL $name: exit $rc (want $want_rc), output:"; echo "$out" | head -5; failures=$((failures + 1))
-  else
-    echo "ok   $name"
-  fi
-}
-lines() {  # lines NAME EXPECTED_COUNT COMMAND...: the number of stderr lines
-  local name=$1 want=$2; shift 2
-  local n
-  n=$("$@" 2>&1 >/dev/null | wc -l)
-  if [ "$n" -ne "$want" ]; then echo "FAIL $name: $n stderr lines (want $want)"; failures=$((failures + 1)); else echo "ok   $name"; fi
-}
 
 base=(--q0 "$dir/q0.txt")
 check accepted_ply 0 "accepted (" "$i2a" check --scene "$dir/scene.ply" "${base[@]}" --chunk "$dir/free.npy" --json "$dir/free.json"
@@ -48,4 +30,4 @@ check usage_robot 2 "--robot: expected panda or fr3" "$i2a" check --scene "$dir/
 check usage_base 2 "--base: expected x,y,z,yaw" "$i2a" check --scene "$dir/scene.ply" "${base[@]}" --chunk "$dir/free.npy" --base 1,2
 check usage_margin 2 "margin must lie in" "$i2a" check --scene "$dir/scene.ply" "${base[@]}" --chunk "$dir/free.npy" --margin 0
 
-[ "$failures" -eq 0 ] || { echo "$failures check(s) failed"; exit 1; }
+finish
