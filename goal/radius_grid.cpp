@@ -90,9 +90,53 @@ size_t RadiusGrid::neighbourhood_count(const Eigen::Vector3d& q) const {
   return count;
 }
 
+bool RadiusGrid::nearest_k(const Eigen::Vector3d& q, size_t k, std::vector<std::pair<double, uint32_t>>* scratch, std::vector<size_t>* out) const {
+  if (sorted_.empty() || k == 0) return false;
+  const Eigen::Vector3d c = (q - origin_) * inv_cell_;
+  if (!(c.x() >= 0.0 && c.y() >= 0.0 && c.z() >= 0.0 && c.x() < static_cast<double>(nx_) && c.y() < static_cast<double>(ny_) &&
+        c.z() < static_cast<double>(nz_))) {
+    return false;  // outside the points' box (NaN included): the block bound below would not hold
+  }
+  const auto range = [](double v, int64_t n, int64_t* lo, int64_t* hi) {
+    const int64_t i = static_cast<int64_t>(std::floor(v));
+    *lo = std::max<int64_t>(0, i - 1);
+    *hi = std::min<int64_t>(n - 1, i + 1);
+  };
+  int64_t x0, x1, y0, y1, z0, z1;
+  range(c.x(), nx_, &x0, &x1);
+  range(c.y(), ny_, &y0, &y1);
+  range(c.z(), nz_, &z0, &z1);
+  scratch->clear();
+  for (int64_t x = x0; x <= x1; ++x) {
+    for (int64_t y = y0; y <= y1; ++y) {
+      const size_t column = static_cast<size_t>((x * ny_ + y) * nz_);
+      const uint32_t b = start_[column + static_cast<size_t>(z0)], e = start_[column + static_cast<size_t>(z1) + 1];
+      for (uint32_t m = b; m < e; ++m) {
+        const Entry& p = sorted_[m];
+        const double dx = q.x() - p.x, dy = q.y() - p.y, dz = q.z() - p.z;
+        scratch->emplace_back(dx * dx + dy * dy + dz * dz, p.index);
+      }
+    }
+  }
+  if (scratch->size() < k) return false;
+  const auto kth = scratch->begin() + static_cast<std::ptrdiff_t>(k);
+  std::nth_element(scratch->begin(), kth - 1, scratch->end());
+  // Every point outside the block is at least one cell from q (q's cell is
+  // the block's centre, or the block reaches the grid's border where no
+  // point lies beyond); the margin covers rounding in the cell arithmetic.
+  if (!((kth - 1)->first < cell_ * cell_ * (1.0 - 1e-9))) return false;
+  std::sort(scratch->begin(), kth);
+  out->clear();
+  for (auto it = scratch->begin(); it != kth; ++it) out->push_back(it->second);
+  return true;
+}
+
 bool RadiusGrid::nearest_within(const Eigen::Vector3d& q, double max_squared_distance, size_t* index, double* squared_distance) const {
   if (max_squared_distance > radius_ * radius_) {
     if (fallback_ == nullptr) std::abort();  // programming error: bound beyond the grid without a fallback
+    // A point within the radius, when there is one, is the nearest of all:
+    // the grid finds it faster than the fallback, which answers the rest.
+    if (nearest_within(q, radius_ * radius_, index, squared_distance)) return true;
     return fallback_->nearest_within(q, max_squared_distance, index, squared_distance);
   }
   if (sorted_.empty()) return false;

@@ -9,12 +9,14 @@
 // Exact: among the points strictly within the bound, the nearest; ties go
 // to the lowest index. The grid has at most kMaxCells cells (cells grow
 // beyond the radius for very large clouds: still exact, only slower).
-// Bounds larger than the radius, and unbounded queries, go to `fallback`
-// (which must then be given). Immutable after construction; safe to query
+// Bounds larger than the radius are answered by the grid when a point lies
+// within the radius (then it is the nearest of all) and by `fallback`
+// otherwise; unbounded queries go to `fallback` (which must then be given). Immutable after construction; safe to query
 // from several threads. Deterministic.
 #pragma once
 
 #include <cstdint>
+#include <utility>
 #include <vector>
 
 #include <Eigen/Core>
@@ -40,6 +42,13 @@ class RadiusGrid final : public NearestSearch {
   // Points in the 3x3x3 cells around q's (q's own point included when q is
   // one): a local density in nine subtractions (density_filter.h).
   size_t neighbourhood_count(const Eigen::Vector3d& q) const;
+  // The k nearest points (nearest first, equal distances by index) when
+  // they are certain to lie in the 3x3x3 cells around q's: every point
+  // outside them is at least a cell away, so the answer is exact when the
+  // k-th lies strictly closer than that. false (out untouched) otherwise,
+  // or when fewer than k points are there: ask an exact search instead.
+  // `scratch` holds the candidates (reused across calls).
+  bool nearest_k(const Eigen::Vector3d& q, size_t k, std::vector<std::pair<double, uint32_t>>* scratch, std::vector<size_t>* out) const;
 
  private:
   struct Entry {

@@ -273,8 +273,7 @@ Result<RegistrationResult> register_clouds(const std::vector<Eigen::Vector3d>& s
   // symmetry probes, normals from a wider neighbourhood, the both-ways
   // polish.
   const bool sym = options.symmetric;
-  const int refine_neighbours = sym ? options.normal_neighbours : 8;
-  const int polish_neighbours = sym ? options.normal_neighbours : 8;
+  const int normal_k = sym ? options.normal_neighbours : 8;  // the refinements' and the polish's
   const double d = options.inlier_distance;
   const double tol2 = options.color_tolerance * options.color_tolerance;
 
@@ -316,12 +315,24 @@ Result<RegistrationResult> register_clouds(const std::vector<Eigen::Vector3d>& s
   // With it, the exact fixed-radius grid every forward score uses (same
   // answers as the tree's bounded queries, several times faster).
   std::unique_ptr<RadiusGrid> scorer_ptr;
-  // And the source's tree, for the both-ways polish.
+  // And the source's tree, grid and normal cache, for the both-ways polish.
   std::unique_ptr<KdTree> src_tree_ptr;
+  std::unique_ptr<RadiusGrid> src_search_ptr;
+  std::unique_ptr<TargetNormals> src_normals_ptr;
+  // One normal cache of the target for every refinement and the polish (the
+  // survivors touch many of the same target points): it is safe to fill
+  // from several threads, and a normal is a pure function of its index, so
+  // the results do not depend on the thread count (target_normals.h).
+  std::unique_ptr<TargetNormals> target_normals_ptr;
   const auto build_exact = [&] {
     tree_ptr = std::make_unique<KdTree>(tgt);
     scorer_ptr = std::make_unique<RadiusGrid>(tgt, d, tree_ptr.get());
-    if (sym && options.both_ways_polish) src_tree_ptr = std::make_unique<KdTree>(src);
+    target_normals_ptr = std::make_unique<TargetNormals>(*tree_ptr, normal_k);
+    if (sym && options.both_ways_polish) {
+      src_tree_ptr = std::make_unique<KdTree>(src);
+      src_search_ptr = std::make_unique<RadiusGrid>(src, d, src_tree_ptr.get());
+      if (options.point_to_plane) src_normals_ptr = std::make_unique<TargetNormals>(*src_tree_ptr, normal_k);
+    }
   };
   if (threads >= 2) builder.thread = std::thread(build_exact);
   const NearestGrid grid(tgt, options.grid_cells);
@@ -426,7 +437,6 @@ Result<RegistrationResult> register_clouds(const std::vector<Eigen::Vector3d>& s
 
   if (builder.thread.joinable()) builder.thread.join();
   else build_exact();
-  const KdTree& tree = *tree_ptr;
   const RadiusGrid& scorer = *scorer_ptr;
   // Exact ranks are two-sided: the geometric mean of the share of source
   // points near the target and of target points near the moved source
@@ -477,19 +487,20 @@ Result<RegistrationResult> register_clouds(const std::vector<Eigen::Vector3d>& s
   // The best few refine against the exact tree (still searching), then the
   // winner is polished with the usual trimming; the distance cap keeps far
   // clutter (and what the other cloud does not show) out of the final
-  // steps.
+  // steps. The polish searches the scorer's grid, which answers every
+  // query with a point within the inlier distance (most of them, near a
+  // fit) and leaves the others to the tree: the same nearest points. (The
+  // refinements start farther off, where most queries miss the grid: the
+  // tree alone is as fast there.)
   const size_t refine_n = std::min(cands.size(), std::max<size_t>(1, sym ? cands.size() : options.refine_hypotheses));
   IcpOptions refine = search;
   refine.max_iterations = options.refine_iterations;
   refine.search_bound = 10.0 * d;
-  // Each refinement fills its own normal cache: a shared one would be written
-  // from two threads. A normal is a pure function of its index, so the
-  // caches agree and the results do not depend on the thread count.
+  TargetNormals& target_normals = *target_normals_ptr;
   parallel_tasks(refine_n, threads, [&](size_t k) {
-    TargetNormals normals(tree, refine_neighbours);
     IcpOptions mine = refine;
-    if (options.point_to_plane) mine.normals = &normals;
-    const IcpResult r = trimmed_icp(src, &mid, tree, cands[k].t, mine);
+    if (options.point_to_plane) mine.normals = &target_normals;
+    const IcpResult r = trimmed_icp(src, &mid, *tree_ptr, cands[k].t, mine);
     cands[k].t = r.transform;
     cands[k].m = two_sided(mid, cands[k].t);
   });
@@ -501,9 +512,8 @@ Result<RegistrationResult> register_clouds(const std::vector<Eigen::Vector3d>& s
   polish.max_distance = 3.0 * d;
   polish.lambda = options.polish_lambda;
   polish.threads = threads;
-  TargetNormals polish_normals(tree, polish_neighbours);
-  if (options.point_to_plane) polish.normals = &polish_normals;
-  const IcpResult polished = trimmed_icp(src, &fine, tree, cands[0].t, polish);
+  if (options.point_to_plane) polish.normals = &target_normals;
+  const IcpResult polished = trimmed_icp(src, &fine, scorer, cands[0].t, polish);
 
   RegistrationResult out;
   out.transform = polished.transform;
@@ -515,11 +525,9 @@ Result<RegistrationResult> register_clouds(const std::vector<Eigen::Vector3d>& s
   // the estimate can be off, and their midpoint cancels the part they share
   // in opposite signs.
   if (sym && options.both_ways_polish) {
-    TargetNormals src_normals(*src_tree_ptr, polish_neighbours);
-    const KdTree& src_tree = *src_tree_ptr;
     IcpOptions back = polish;
-    if (options.point_to_plane) back.normals = &src_normals;
-    const IcpResult rev = trimmed_icp(tgt, &tgt_fine, src_tree, out.transform.inverse(), back);
+    back.normals = src_normals_ptr.get();
+    const IcpResult rev = trimmed_icp(tgt, &tgt_fine, *src_search_ptr, out.transform.inverse(), back);
     const RigidTransform b = rev.transform.inverse();
     const Eigen::Vector3d c = ps.centroid;
     out.both_ways_angle = rotation_angle_between(b.R, out.transform.R);

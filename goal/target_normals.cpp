@@ -1,34 +1,94 @@
 #include "goal/target_normals.h"
 
 #include <algorithm>
+#include <cmath>
 
 #include <Eigen/Eigenvalues>
 
 #include "goal/parallel_for.h"
+#include "goal/point_cloud.h"
 
 namespace i2a::goal {
+namespace {
 
-void TargetNormals::ensure(const std::vector<size_t>& indices, int threads) {
-  missing_.clear();
-  for (size_t i : indices) {
-    if (!done_[i]) {
-      done_[i] = 1;  // claimed; filled below before anyone reads it
-      missing_.push_back(i);
+constexpr uint8_t kFree = 0, kWriting = 1, kPublished = 2;
+
+// The grid's cell: 1.5x the median distance to the k-th neighbour over a
+// strided sample, so that most points find their k neighbours within a
+// cell (the others go to the tree); the 3x3x3 block then holds about
+// 6-10 k points on a surface.
+double neighbourhood_cell(const KdTree& tree, size_t k) {
+  const std::vector<Eigen::Vector3d>& pts = tree.points();
+  std::vector<size_t> nn;
+  std::vector<double> kth;
+  for (size_t i : stride_subsample(pts.size(), 128)) {
+    if (!pts[i].allFinite()) continue;
+    tree.knn(pts[i], k, &nn);
+    kth.push_back((pts[nn.back()] - pts[i]).norm());
+  }
+  if (kth.empty()) return 0.0;
+  std::nth_element(kth.begin(), kth.begin() + static_cast<std::ptrdiff_t>(kth.size() / 2), kth.end());
+  return 1.5 * kth[kth.size() / 2];
+}
+
+}  // namespace
+
+TargetNormals::TargetNormals(const KdTree& tree, int k)
+    : tree_(tree), k_(k), normals_(tree.size()), state_(new std::atomic<uint8_t>[tree.size()]()) {
+  // Below a few thousand points the tree is as fast and the grid not worth building.
+  const size_t kk = std::min<size_t>(static_cast<size_t>(std::max(k_, 1)), 32);
+  if (tree.size() >= 4096) {
+    const double cell = neighbourhood_cell(tree, kk);
+    if (cell > 0.0 && std::isfinite(cell)) grid_ = std::make_unique<RadiusGrid>(tree.points(), cell);
+  }
+}
+
+Eigen::Vector3d TargetNormals::compute(size_t i, std::vector<std::pair<double, uint32_t>>* scratch, std::vector<size_t>* nn) const {
+  const std::vector<Eigen::Vector3d>& pts = tree_.points();
+  const size_t k = std::min<size_t>(static_cast<size_t>(std::max(k_, 1)), std::min<size_t>(32, pts.size()));
+  if (grid_ == nullptr || !grid_->nearest_k(pts[i], k, scratch, nn)) tree_.knn(pts[i], k, nn);
+  Eigen::Vector3d c = Eigen::Vector3d::Zero();
+  for (size_t j : *nn) c += pts[j];
+  c /= static_cast<double>(nn->size());
+  Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
+  for (size_t j : *nn) cov += (pts[j] - c) * (pts[j] - c).transpose();
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(cov);
+  return es.eigenvectors().col(0);
+}
+
+void TargetNormals::lookup(const std::vector<size_t>& indices, int threads, std::vector<Eigen::Vector3d>* out) {
+  out->resize(indices.size());
+  // (index, position) of every request not published yet, sorted so that
+  // each missing index is computed once per call.
+  std::vector<std::pair<size_t, size_t>> missing;
+  for (size_t j = 0; j < indices.size(); ++j) {
+    const size_t i = indices[j];
+    if (state_[i].load(std::memory_order_acquire) == kPublished) {
+      (*out)[j] = normals_[i];
+    } else {
+      missing.emplace_back(i, j);
     }
   }
-  const std::vector<Eigen::Vector3d>& pts = tree_.points();
-  parallel_for(missing_.size(), threads, [&](size_t b, size_t e) {
+  if (missing.empty()) return;
+  std::sort(missing.begin(), missing.end());
+  std::vector<size_t> first;  // positions in `missing` where a new index starts
+  for (size_t m = 0; m < missing.size(); ++m) {
+    if (m == 0 || missing[m].first != missing[m - 1].first) first.push_back(m);
+  }
+  first.push_back(missing.size());
+  computed_.fetch_add(first.size() - 1, std::memory_order_relaxed);
+  parallel_for(first.size() - 1, threads, [&](size_t b, size_t e) {
+    std::vector<std::pair<double, uint32_t>> scratch;
     std::vector<size_t> nn;
-    for (size_t m = b; m < e; ++m) {
-      const size_t i = missing_[m];
-      tree_.knn(pts[i], static_cast<size_t>(k_), &nn);
-      Eigen::Vector3d c = Eigen::Vector3d::Zero();
-      for (size_t j : nn) c += pts[j];
-      c /= static_cast<double>(nn.size());
-      Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
-      for (size_t j : nn) cov += (pts[j] - c) * (pts[j] - c).transpose();
-      Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(cov);
-      normals_[i] = es.eigenvectors().col(0);
+    for (size_t u = b; u < e; ++u) {
+      const size_t i = missing[first[u]].first;
+      const Eigen::Vector3d n = compute(i, &scratch, &nn);
+      for (size_t m = first[u]; m < first[u + 1]; ++m) (*out)[missing[m].second] = n;
+      uint8_t expected = kFree;
+      if (state_[i].compare_exchange_strong(expected, kWriting, std::memory_order_acq_rel)) {
+        normals_[i] = n;
+        state_[i].store(kPublished, std::memory_order_release);
+      }
     }
   });
 }

@@ -112,12 +112,8 @@ IcpResult trimmed_icp(const std::vector<Eigen::Vector3d>& source, const std::vec
     if (options.normals != nullptr) {
       matched.clear();
       for (size_t j = 0; j < k; ++j) matched.push_back(nn_index[order[j].second]);
-      options.normals->ensure(matched, options.threads);
-      nrm.resize(k);
-      for (size_t j = 0; j < k; ++j) {
-        nrm[j] = options.normals->normal(matched[j]);
-        src[j] = res.transform.apply(src[j]);
-      }
+      options.normals->lookup(matched, options.threads, &nrm);
+      for (size_t j = 0; j < k; ++j) src[j] = res.transform.apply(src[j]);
       stepped = point_to_plane_step(src, dst, nrm, res.transform, &next);
       if (!stepped) {
         // Fall back to a Kabsch step on the original source points.

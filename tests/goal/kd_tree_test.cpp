@@ -5,11 +5,13 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <thread>
 #include <limits>
 
 #include "goal/kd_tree.h"
 #include "goal/radius_grid.h"
 #include "goal/random.h"
+#include "goal/target_normals.h"
 
 namespace i2a::goal {
 namespace {
@@ -134,6 +136,113 @@ TEST(RadiusGrid, AgreesWithBruteForceWithinItsRadius) {
   ASSERT_TRUE(g2.nearest_within(Eigen::Vector3d(0.001, 0.0, 0.0), r * r, &gi, &gd2));
   EXPECT_EQ(gi, 1u);
   EXPECT_FALSE(g2.nearest_within(Eigen::Vector3d(0.01, 0.0, 0.0), r * r, &gi, &gd2));
+}
+
+TEST(RadiusGrid, BoundsBeyondItsRadiusAreStillTheNearest) {
+  // The grid answers what lies within its radius and leaves the rest to the
+  // tree: at a 4x bound, every answer must be the brute-force nearest.
+  const std::vector<Eigen::Vector3d> pts = shell(21, 20000);
+  const KdTree tree(pts);
+  const double r = 0.004;
+  const RadiusGrid grid(pts, r, &tree);
+  SplitMix64 rng(22);
+  int by_grid = 0, by_tree = 0;
+  for (int k = 0; k < 3000; ++k) {
+    const Eigen::Vector3d q = Eigen::Vector3d(rng.normal(), rng.normal(), rng.normal()).normalized() * (0.1 + 0.04 * (rng.uniform() - 0.5));
+    size_t bi = 0;
+    const double bd2 = brute_nearest(pts, q, &bi);
+    size_t gi = 0;
+    double gd2 = 0.0;
+    const bool hit = grid.nearest_within(q, 16.0 * r * r, &gi, &gd2);
+    ASSERT_EQ(hit, bd2 < 16.0 * r * r) << "query " << k;
+    if (hit) {
+      ASSERT_EQ(gd2, bd2) << "query " << k;
+      (bd2 < r * r ? by_grid : by_tree) += 1;
+    }
+  }
+  EXPECT_GT(by_grid, 500);  // both paths are exercised
+  EXPECT_GT(by_tree, 500);
+}
+
+TEST(RadiusGrid, NearestKIsExactOrDeclines) {
+  const std::vector<Eigen::Vector3d> pts = shell(31, 20000);
+  const RadiusGrid grid(pts, 0.006);
+  SplitMix64 rng(32);
+  std::vector<std::pair<double, uint32_t>> scratch;
+  int answered = 0, declined = 0;
+  for (int k = 0; k < 400; ++k) {
+    // Cloud points (what the normals ask), points off the shell, far points.
+    Eigen::Vector3d q = pts[rng.below(pts.size())];
+    if (k % 4 == 1) q *= 1.0 + 0.05 * (rng.uniform() - 0.5);
+    if (k % 20 == 3) q = Eigen::Vector3d(0.5, 0.0, 0.0);
+    std::vector<std::pair<double, size_t>> all;
+    for (size_t i = 0; i < pts.size(); ++i) all.emplace_back((pts[i] - q).squaredNorm(), i);
+    std::sort(all.begin(), all.end());
+    for (const size_t kk : {size_t{8}, size_t{32}, size_t{400}}) {
+      std::vector<size_t> out{12345};
+      if (!grid.nearest_k(q, kk, &scratch, &out)) {
+        ++declined;
+        EXPECT_EQ(out, std::vector<size_t>{12345}) << "a declined query leaves its output alone";
+        continue;
+      }
+      ++answered;
+      ASSERT_EQ(out.size(), kk);
+      for (size_t j = 0; j < kk; ++j) ASSERT_EQ(out[j], all[j].second) << "query " << k << " k " << kk << " rank " << j;
+    }
+  }
+  EXPECT_GT(answered, 300);  // of 1200: k = 8 and 32 on the shell mostly
+  EXPECT_GT(declined, 100);  // far queries and k = 400 go to an exact search
+  std::vector<size_t> out;
+  EXPECT_FALSE(grid.nearest_k(Eigen::Vector3d(std::nan(""), 0.0, 0.0), 8, &scratch, &out));
+}
+
+TEST(TargetNormals, SharedCacheGivesTheSameBitsFromSeveralThreads) {
+  // Two threads fill one cache with overlapping requests (as the
+  // registration's parallel refinements do); every normal must equal the
+  // one a fresh single-threaded cache computes, bit for bit, and be a unit
+  // vector normal to the shell.
+  const std::vector<Eigen::Vector3d> pts = shell(41, 20000);
+  const KdTree tree(pts);
+  std::vector<std::vector<size_t>> requests(2);
+  SplitMix64 rng(42);
+  for (int t = 0; t < 2; ++t) {
+    for (int k = 0; k < 6000; ++k) requests[static_cast<size_t>(t)].push_back(rng.below(pts.size() / 2 + static_cast<size_t>(t) * pts.size() / 4));
+  }
+  TargetNormals shared(tree, 32);
+  std::vector<std::vector<Eigen::Vector3d>> got(2);
+  std::thread other([&] {
+    for (size_t b = 0; b < requests[1].size(); b += 500) {
+      const std::vector<size_t> part(requests[1].begin() + static_cast<std::ptrdiff_t>(b), requests[1].begin() + static_cast<std::ptrdiff_t>(b + 500));
+      std::vector<Eigen::Vector3d> n;
+      shared.lookup(part, 1, &n);
+      got[1].insert(got[1].end(), n.begin(), n.end());
+    }
+  });
+  for (size_t b = 0; b < requests[0].size(); b += 500) {
+    const std::vector<size_t> part(requests[0].begin() + static_cast<std::ptrdiff_t>(b), requests[0].begin() + static_cast<std::ptrdiff_t>(b + 500));
+    std::vector<Eigen::Vector3d> n;
+    shared.lookup(part, 2, &n);
+    got[0].insert(got[0].end(), n.begin(), n.end());
+  }
+  other.join();
+  for (int t = 0; t < 2; ++t) {
+    TargetNormals fresh(tree, 32);
+    std::vector<Eigen::Vector3d> want;
+    fresh.lookup(requests[static_cast<size_t>(t)], 1, &want);
+    ASSERT_EQ(want.size(), got[static_cast<size_t>(t)].size());
+    for (size_t j = 0; j < want.size(); ++j) {
+      ASSERT_EQ(want[j], got[static_cast<size_t>(t)][j]) << "thread " << t << " request " << j;
+      const Eigen::Vector3d& p = pts[requests[static_cast<size_t>(t)][j]];
+      EXPECT_NEAR(want[j].norm(), 1.0, 1e-12);
+      EXPECT_GT(std::abs(want[j].dot(p.normalized())), 0.7) << "request " << j;
+    }
+  }
+  // Looked up again, nothing is computed twice.
+  const size_t before = shared.computed();
+  std::vector<Eigen::Vector3d> again;
+  shared.lookup(requests[0], 2, &again);
+  EXPECT_EQ(shared.computed(), before);
+  EXPECT_EQ(again, got[0]);
 }
 
 TEST(RadiusGrid, HugeCloudsGetLargerCellsAndStayExact) {
