@@ -19,13 +19,22 @@ inline void cpu_relax() {
 // core the other thread needs.
 constexpr int kSpinPolls = 2000;
 
+// Sleeps on the value last seen, not on an expected one: done_ skips the
+// epochs whose part the caller ran itself, so "wait while done_ is
+// epoch - 1" returned at once when done_ was older still, and the caller
+// spun at full speed on the core the worker needed (under qemu-user, where
+// the worker is slow, the engine's tests took minutes instead of seconds).
 template <typename Pred>
-void spin_then_wait(const std::atomic<uint32_t>& a, uint32_t old, Pred done) {
+void spin_then_wait(const std::atomic<uint32_t>& a, Pred done) {
   for (int i = 0; i < kSpinPolls; ++i) {
     if (done()) return;
     cpu_relax();
   }
-  while (!done()) a.wait(old, std::memory_order_acquire);
+  for (;;) {
+    const uint32_t seen = a.load(std::memory_order_acquire);
+    if (done()) return;
+    a.wait(seen, std::memory_order_acquire);
+  }
 }
 
 }  // namespace
@@ -69,13 +78,13 @@ void WorkerPool::dispatch(Task task, void* ctx) {
     task(ctx, 1, 2);  // the worker has not started: run its part here
     return;
   }
-  spin_then_wait(done_, epoch - 1, [&] { return done_.load(std::memory_order_acquire) == epoch; });
+  spin_then_wait(done_, [&] { return done_.load(std::memory_order_acquire) == epoch; });
 }
 
 void WorkerPool::worker_loop() {
   uint32_t seen = 0;
   for (;;) {
-    spin_then_wait(epoch_, seen, [&] { return epoch_.load(std::memory_order_acquire) != seen; });
+    spin_then_wait(epoch_, [&] { return epoch_.load(std::memory_order_acquire) != seen; });
     seen = epoch_.load(std::memory_order_acquire);
     if (stop_.load(std::memory_order_acquire)) return;
     uint32_t expected = seen - 1;
