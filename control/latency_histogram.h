@@ -1,6 +1,7 @@
-// LatencyHistogram: wake-up latencies in 1 us bins up to kBins us (the
-// rest in the last bin, the exact maximum kept apart). Fixed size, written
-// by the loop thread only; percentiles are read after the run.
+// LatencyHistogram: durations (wake-up latency, work per tick) in 1 us bins
+// up to kBins us (the rest in the last bin, the exact maximum kept apart).
+// Fixed size, written by one thread (the loop's) without allocation; read
+// after the run: percentiles, the bins of a plot, merged across runs.
 #pragma once
 
 #include <array>
@@ -24,8 +25,14 @@ class LatencyHistogram {
     count_ += n;
   }
   void set_max_ns(int64_t max_ns) noexcept { max_ns_ = max_ns; }
+  void merge(const LatencyHistogram& other) noexcept {
+    for (size_t i = 0; i < bins_.size(); ++i) bins_[i] += other.bins_[i];
+    count_ += other.count_;
+    if (other.max_ns_ > max_ns_) max_ns_ = other.max_ns_;
+  }
   uint64_t count() const noexcept { return count_; }
   int64_t max_ns() const noexcept { return max_ns_; }
+  uint64_t bin(int us) const noexcept { return bins_[static_cast<size_t>(us)]; }  // us in [0, kBins)
   // The upper edge (us) of the bin holding the p-quantile (p in [0, 1]).
   double percentile_us(double p) const noexcept {
     if (count_ == 0) return 0.0;

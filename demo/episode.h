@@ -27,7 +27,7 @@
 #include <vector>
 
 #include "common/status.h"
-#include "demo/latency_bins.h"
+#include "control/latency_histogram.h"
 #include "control/realtime_setup.h"
 #include "demo/flight_log.h"
 #include "demo/policy.h"
@@ -70,8 +70,8 @@ struct EpisodeResult {
   int chunks_accepted = 0, chunks_rejected = 0, inference_failures = 0;
   std::vector<StageTiming> timings;   // per inference
   std::vector<double> check_ms;       // per collision check (planner submit)
-  LatencyBins wakeup;                 // the loop's wake-up latency (tick start after its deadline)
-  LatencyBins work;                   // the loop's own work per tick (loop, world step, capture)
+  control::LatencyHistogram wakeup;   // the loop's wake-up latency (tick start after its deadline)
+  control::LatencyHistogram work;     // the loop's own work per tick (loop, world step, capture)
   double pacer_p50_us = 0, pacer_p99_us = 0, pacer_max_us = 0;  // the pacer's own wake-up figures
   int64_t overruns = 0, missed_ticks = 0, limit_interventions = 0;
   std::string target_error;           // the simulator's error, "" if none

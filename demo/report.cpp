@@ -166,7 +166,7 @@ Status write_summary_plots(const std::string& dir, const DemoReport& r) {
     // Tick wake-up latency histogram (log count), up to the p99.9 * 1.5.
     const int W = 800, H = 400, left = 60, bottom = 50;
     cv::Mat m(H, W, CV_8UC3, cv::Scalar(255, 255, 255));
-    const int top_us = std::clamp(static_cast<int>(r.wakeup.percentile_us(0.999) * 1.5) + 5, 20, LatencyBins::kBins);
+    const int top_us = std::clamp(static_cast<int>(r.wakeup.percentile_us(0.999) * 1.5) + 5, 20, control::LatencyHistogram::kBins);
     double peak = 1.0;
     for (int i = 0; i < top_us; ++i) peak = std::max(peak, static_cast<double>(r.wakeup.bin(i)));
     const double bar = static_cast<double>(W - left - 20) / top_us;

@@ -9,8 +9,8 @@
 #include <vector>
 
 #include "common/status.h"
+#include "control/latency_histogram.h"
 #include "demo/episode.h"
-#include "demo/latency_bins.h"
 
 namespace i2a::demo {
 
@@ -29,7 +29,7 @@ struct DemoReport {
   uint64_t seed = 0;
   int threads = 1;
   std::vector<EpisodeLine> episodes;
-  LatencyBins wakeup, work;                        // every episode's ticks
+  control::LatencyHistogram wakeup, work;          // every episode's ticks
   std::vector<double> encoder_ms, denoise_ms, inference_ms, check_ms, goal_ms;
   double pacer_p50_us = 0, pacer_p99_us = 0, pacer_max_us = 0;  // worst episode's
 };

@@ -24,7 +24,7 @@
 #include <Eigen/Geometry>
 
 #include "control/control_loop.h"
-#include "demo/latency_bins.h"
+#include "control/latency_histogram.h"
 #include "demo/flight_log.h"
 #include "world/world_sim.h"
 
@@ -67,8 +67,8 @@ class TickCapture final : public targets::TickHandler {
   std::span<const TickSample> ticks() const noexcept { return {samples_.data(), count_}; }
   int64_t dropped() const noexcept { return dropped_; }
   int64_t last_tick() const noexcept { return tick_; }
-  const LatencyBins& work() const noexcept { return work_; }      // time per tick (loop + world + capture)
-  const LatencyBins& wakeup() const noexcept { return wakeup_; }  // tick start after its deadline (paced runs)
+  const control::LatencyHistogram& work() const noexcept { return work_; }      // time per tick (loop + world + capture)
+  const control::LatencyHistogram& wakeup() const noexcept { return wakeup_; }  // tick start after its deadline (paced runs)
   // The pacer's schedule (its start and period), for the wake-up latency.
   void set_schedule(int64_t start_ns, int64_t period_ns) noexcept {
     start_ns_ = start_ns;
@@ -92,7 +92,7 @@ class TickCapture final : public targets::TickHandler {
   std::atomic<uint64_t> snapshot_requests_{0};
   uint64_t served_requests_ = 0;
   control::SpscMailbox<WorldSnapshot, 2> snapshots_;
-  LatencyBins work_, wakeup_;
+  control::LatencyHistogram work_, wakeup_;
   int64_t start_ns_ = 0, period_ns_ = 0;
 };
 

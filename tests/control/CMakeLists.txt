@@ -23,3 +23,6 @@ i2a_add_gtest(control_verified_chunk_test
 i2a_add_gtest(control_joint_move_test
   SOURCES joint_move_test.cpp
   LIBS i2a_control_safety i2a_target_sim)
+i2a_add_gtest(control_latency_histogram_test
+  SOURCES latency_histogram_test.cpp
+  LIBS)
