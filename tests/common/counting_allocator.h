@@ -1,8 +1,15 @@
-// A counting replacement of malloc and operator new for zero-allocation
-// tests: every allocation made while g_counting is true is counted. It
-// defines the replacement functions, so include it in exactly one file of a
-// test binary. Off under ASan / TSan, whose own allocators must stay.
+// A counting replacement of malloc and operator new, and an interposed
+// pthread_mutex_lock / trylock, for zero-allocation and no-lock tests.
+// Counted: every allocation and every lock taken while g_counting is true
+// (any thread) or while t_counting is true in the calling thread (one
+// thread only, e.g. the real-time one beside a main thread that may
+// allocate). It defines the replacement functions, so include it in exactly
+// one file of a test binary (link ${CMAKE_DL_LIBS} for dlsym on older
+// glibc). Off under ASan / TSan, whose own allocators must stay.
 #pragma once
+
+#include <dlfcn.h>
+#include <pthread.h>
 
 #include <atomic>
 #include <cstddef>
@@ -17,9 +24,15 @@
 
 namespace {
 std::atomic<bool> g_counting{false};
+thread_local bool t_counting = false;
 std::atomic<long> g_allocations{0};
+std::atomic<long> g_locks{0};
+inline bool counting() { return t_counting || g_counting.load(std::memory_order_relaxed); }
 inline void note_allocation() {
-  if (g_counting.load(std::memory_order_relaxed)) g_allocations.fetch_add(1, std::memory_order_relaxed);
+  if (counting()) g_allocations.fetch_add(1, std::memory_order_relaxed);
+}
+inline void note_lock() {
+  if (counting()) g_locks.fetch_add(1, std::memory_order_relaxed);
 }
 }  // namespace
 
@@ -53,6 +66,24 @@ int posix_memalign(void** out, size_t alignment, size_t n) {
   return *out != nullptr ? 0 : 12;  // ENOMEM
 }
 void free(void* p) { __libc_free(p); }
+
+using MutexFn = int (*)(pthread_mutex_t*);
+MutexFn real_mutex_lock() {
+  static MutexFn fn = reinterpret_cast<MutexFn>(dlsym(RTLD_NEXT, "pthread_mutex_lock"));
+  return fn;
+}
+MutexFn real_mutex_trylock() {
+  static MutexFn fn = reinterpret_cast<MutexFn>(dlsym(RTLD_NEXT, "pthread_mutex_trylock"));
+  return fn;
+}
+int pthread_mutex_lock(pthread_mutex_t* m) {
+  note_lock();
+  return real_mutex_lock()(m);
+}
+int pthread_mutex_trylock(pthread_mutex_t* m) {
+  note_lock();
+  return real_mutex_trylock()(m);
+}
 }
 
 void* operator new(size_t n) {

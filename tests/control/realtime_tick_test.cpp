@@ -11,11 +11,11 @@
 //     and clock_gettime and reports every other system call to a
 //     supervisor thread (SECCOMP_RET_USER_NOTIF), which counts it and lets
 //     it continue.
-// Everything must be zero. Under ASan / TSan the sanitizer owns malloc and
-// makes its own system calls: the test skips.
+// Everything must be zero (the counters: tests/common/counting_allocator.h,
+// t_counting in that thread). Under ASan / TSan the sanitizer owns malloc
+// and makes its own system calls: the test skips.
 #include <gtest/gtest.h>
 
-#include <dlfcn.h>
 #include <linux/audit.h>
 #include <linux/filter.h>
 #include <linux/seccomp.h>
@@ -31,7 +31,6 @@
 #include <cstddef>
 #include <cstdio>
 #include <cstdlib>
-#include <new>
 #include <thread>
 #include <vector>
 
@@ -40,99 +39,7 @@
 #include "control/monotonic_pacer.h"
 #include "robot/franka_model.h"
 #include "targets/sim/sim_target.h"
-
-#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
-#define I2A_COUNTING 0
-#else
-#define I2A_COUNTING 1
-#endif
-
-namespace {
-thread_local bool t_counting = false;
-std::atomic<long> g_allocations{0}, g_locks{0};
-inline void note_allocation() {
-  if (t_counting) g_allocations.fetch_add(1, std::memory_order_relaxed);
-}
-}  // namespace
-
-#if I2A_COUNTING
-extern "C" {
-void* __libc_malloc(size_t);
-void* __libc_calloc(size_t, size_t);
-void* __libc_realloc(void*, size_t);
-void* __libc_memalign(size_t, size_t);
-void __libc_free(void*);
-
-void* malloc(size_t n) {
-  note_allocation();
-  return __libc_malloc(n);
-}
-void* calloc(size_t a, size_t b) {
-  note_allocation();
-  return __libc_calloc(a, b);
-}
-void* realloc(void* p, size_t n) {
-  note_allocation();
-  return __libc_realloc(p, n);
-}
-void* aligned_alloc(size_t alignment, size_t n) {
-  note_allocation();
-  return __libc_memalign(alignment, n);
-}
-int posix_memalign(void** out, size_t alignment, size_t n) {
-  note_allocation();
-  *out = __libc_memalign(alignment, n);
-  return *out != nullptr ? 0 : 12;
-}
-void free(void* p) { __libc_free(p); }
-
-using MutexFn = int (*)(pthread_mutex_t*);
-MutexFn real_lock() {
-  static MutexFn fn = reinterpret_cast<MutexFn>(dlsym(RTLD_NEXT, "pthread_mutex_lock"));
-  return fn;
-}
-MutexFn real_trylock() {
-  static MutexFn fn = reinterpret_cast<MutexFn>(dlsym(RTLD_NEXT, "pthread_mutex_trylock"));
-  return fn;
-}
-int pthread_mutex_lock(pthread_mutex_t* m) {
-  if (t_counting) g_locks.fetch_add(1, std::memory_order_relaxed);
-  return real_lock()(m);
-}
-int pthread_mutex_trylock(pthread_mutex_t* m) {
-  if (t_counting) g_locks.fetch_add(1, std::memory_order_relaxed);
-  return real_trylock()(m);
-}
-}
-
-void* operator new(size_t n) {
-  note_allocation();
-  void* p = __libc_malloc(n == 0 ? 1 : n);
-  if (p == nullptr) throw std::bad_alloc();
-  return p;
-}
-void* operator new[](size_t n) { return operator new(n); }
-void* operator new(size_t n, std::align_val_t a) {
-  note_allocation();
-  void* p = __libc_memalign(static_cast<size_t>(a), n == 0 ? 1 : n);
-  if (p == nullptr) throw std::bad_alloc();
-  return p;
-}
-void* operator new[](size_t n, std::align_val_t a) { return operator new(n, a); }
-void* operator new(size_t n, const std::nothrow_t&) noexcept {
-  note_allocation();
-  return __libc_malloc(n == 0 ? 1 : n);
-}
-void* operator new[](size_t n, const std::nothrow_t& t) noexcept { return operator new(n, t); }
-void operator delete(void* p) noexcept { __libc_free(p); }
-void operator delete[](void* p) noexcept { __libc_free(p); }
-void operator delete(void* p, size_t) noexcept { __libc_free(p); }
-void operator delete[](void* p, size_t) noexcept { __libc_free(p); }
-void operator delete(void* p, std::align_val_t) noexcept { __libc_free(p); }
-void operator delete[](void* p, std::align_val_t) noexcept { __libc_free(p); }
-void operator delete(void* p, size_t, std::align_val_t) noexcept { __libc_free(p); }
-void operator delete[](void* p, size_t, std::align_val_t) noexcept { __libc_free(p); }
-#endif
+#include "tests/common/counting_allocator.h"
 
 namespace i2a::control {
 namespace {
@@ -194,9 +101,45 @@ class SyscallSupervisor {
   }
 };
 
+// The counters can fail: this thread's allocation and locks are counted,
+// another thread's are not while only this one counts.
+TEST(RealtimeTick, CountersSeeThisThreadsAllocationsAndLocksOnly) {
+#if !I2A_COUNTING_ALLOCATOR
+  GTEST_SKIP() << "sanitizer build: the sanitizer owns malloc";
+#else
+  pthread_mutex_t mutex = PTHREAD_MUTEX_INITIALIZER;
+  std::atomic<bool> counting{false}, other_done{false};
+  std::thread other([&] {
+    while (!counting.load()) std::this_thread::yield();
+    void* volatile m = std::malloc(10);  // volatile: the allocation cannot be optimised away
+    pthread_mutex_lock(&mutex);
+    pthread_mutex_unlock(&mutex);
+    std::free(m);
+    other_done.store(true);
+  });
+  g_allocations.store(0);
+  g_locks.store(0);
+  t_counting = true;
+  counting.store(true);
+  while (!other_done.load()) std::this_thread::yield();
+  const long others_allocations = g_allocations.load(), others_locks = g_locks.load();
+  void* volatile m = std::malloc(10);
+  pthread_mutex_lock(&mutex);
+  pthread_mutex_unlock(&mutex);
+  if (pthread_mutex_trylock(&mutex) == 0) pthread_mutex_unlock(&mutex);
+  t_counting = false;
+  std::free(m);
+  other.join();
+  EXPECT_EQ(others_allocations, 0) << "another thread's allocation was counted";
+  EXPECT_EQ(others_locks, 0) << "another thread's lock was counted";
+  EXPECT_EQ(g_allocations.load(), 1);
+  EXPECT_EQ(g_locks.load(), 2);  // lock and trylock
+#endif
+}
+
 // Counting covers the whole run(): pacer, simulator and loop.
 TEST(RealtimeTick, NoAllocationLockOrSystemCallButTheClock) {
-#if !I2A_COUNTING
+#if !I2A_COUNTING_ALLOCATOR
   GTEST_SKIP() << "sanitizer build: the sanitizer owns malloc and makes its own system calls";
 #else
   targets::SimConfig sim_config;
@@ -231,6 +174,8 @@ TEST(RealtimeTick, NoAllocationLockOrSystemCallButTheClock) {
     std::atomic<int64_t>& ticks;
   } handler(*loop, rt_ticks);
 
+  g_allocations.store(0);
+  g_locks.store(0);
   std::thread rt([&] {
     const int fd = SyscallSupervisor::install_filter();
     listener.store(fd);
