@@ -81,6 +81,16 @@ class RecordingVerifier final : public control::PathVerifier {
   double check_ms_ = 0.0;
 };
 
+// A pose of the policy's output (x y z, quaternion in the policy's order,
+// openness) in double; the quaternion as predicted, not normalised.
+Eigen::Vector3d output_position(const float* p) {
+  return {static_cast<double>(p[0]), static_cast<double>(p[1]), static_cast<double>(p[2])};
+}
+Eigen::Quaterniond output_rotation(const float* p, bool xyzw) {
+  const auto at = [p](int i) { return static_cast<double>(p[i]); };
+  return xyzw ? Eigen::Quaterniond(at(6), at(3), at(4), at(5)) : Eigen::Quaterniond(at(3), at(4), at(5), at(6));
+}
+
 }  // namespace
 
 std::vector<Eigen::Isometry3d> grasp_regions(const robot::JointVector& q, double opening, std::span<const float> output, int64_t traj_len,
@@ -89,10 +99,10 @@ std::vector<Eigen::Isometry3d> grasp_regions(const robot::JointVector& q, double
   if (opening > 0.07) regions.push_back(robot::forward_kinematics(q, world::robot_base_pose()).tcp);
   if (closes && traj_len > 0) {
     const float* p = output.data() + 8 * (traj_len - 1);
-    const Eigen::Quaterniond r = xyzw ? Eigen::Quaterniond(static_cast<double>(p[6]), static_cast<double>(p[3]), static_cast<double>(p[4]), static_cast<double>(p[5])) : Eigen::Quaterniond(static_cast<double>(p[3]), static_cast<double>(p[4]), static_cast<double>(p[5]), static_cast<double>(p[6]));
+    const Eigen::Quaterniond r = output_rotation(p, xyzw);
     Eigen::Isometry3d t = Eigen::Isometry3d::Identity();
     if (r.norm() > 1e-6) t.linear() = r.normalized().toRotationMatrix();
-    t.translation() = Eigen::Vector3d(static_cast<double>(p[0]), static_cast<double>(p[1]), static_cast<double>(p[2]));
+    t.translation() = output_position(p);
     regions.push_back(t);
   }
   return regions;
@@ -138,13 +148,13 @@ Result<std::vector<robot::JointVector>> keypose_joints(std::span<const float> ou
   *open_at_end = true;
   for (int64_t i = 0; i < traj_len; ++i) {
     const float* p = output.data() + 8 * i;
-    const Eigen::Quaterniond q = xyzw ? Eigen::Quaterniond(static_cast<double>(p[6]), static_cast<double>(p[3]), static_cast<double>(p[4]), static_cast<double>(p[5])) : Eigen::Quaterniond(static_cast<double>(p[3]), static_cast<double>(p[4]), static_cast<double>(p[5]), static_cast<double>(p[6]));
+    const Eigen::Quaterniond q = output_rotation(p, xyzw);
     if (!std::isfinite(q.norm()) || !(q.norm() > 1e-6)) {
       return Status::error("pose " + std::to_string(i) + " has a quaternion of norm " + std::to_string(q.norm()));
     }
     Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
     pose.linear() = q.normalized().toRotationMatrix();
-    pose.translation() = Eigen::Vector3d(static_cast<double>(p[0]), static_cast<double>(p[1]), static_cast<double>(p[2]));
+    pose.translation() = output_position(p);
     const safety::IkResult ik = safety::solve_ik(robot::RobotModel::kPanda, world::robot_base_pose().inverse() * pose, seed);
     if (ik.outcome != safety::IkOutcome::kSolved) {
       return Status::error("pose " + std::to_string(i) + " (" + std::to_string(p[0]) + ", " + std::to_string(p[1]) + ", " +
