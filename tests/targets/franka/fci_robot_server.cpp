@@ -12,6 +12,7 @@
 #include <array>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <ctime>
 
@@ -380,6 +381,15 @@ Status check_command_stream(robot::RobotModel model, const std::vector<ServerCom
            ": ";
   };
   if (commands.empty()) return Status::error("no command received");
+  // Rounding of the backward differences of ~1 rad positions over 1 ms
+  // (~1e-13 rad/s, 1e-10 rad/s^2, 1e-7 rad/s^3): the loop's guard puts a
+  // command exactly on a limit, which the differences may then exceed by that.
+  constexpr double kVelocityRounding = 1e-9, kAccelerationRounding = 1e-6, kJerkRounding = 1e-3;
+  auto number = [](double x) {
+    char buffer[32];
+    std::snprintf(buffer, sizeof(buffer), "%.9g", x);
+    return std::string(buffer);
+  };
   const motion::DerivativeLimits& limits = motion::derivative_limits(model);
   for (int j = 0; j < kArmDof; ++j) {
     if (std::abs(commands[0].q_c[j] - start_q[j]) > 1e-12) {
@@ -392,17 +402,17 @@ Status check_command_stream(robot::RobotModel model, const std::vector<ServerCom
     const motion::VelocityBounds bounds = motion::velocity_bounds(model, c.q_before);
     for (int j = 0; j < kArmDof; ++j) {
       if (!std::isfinite(c.q_c[j])) return Status::error(where(i, j) + "not finite");
-      if (c.v[j] > bounds.upper[j] || c.v[j] < bounds.lower[j]) {
-        return Status::error(where(i, j) + "velocity " + std::to_string(c.v[j]) + " outside [" +
-                             std::to_string(bounds.lower[j]) + ", " + std::to_string(bounds.upper[j]) + "] rad/s");
+      if (c.v[j] > bounds.upper[j] + kVelocityRounding || c.v[j] < bounds.lower[j] - kVelocityRounding) {
+        return Status::error(where(i, j) + "velocity " + number(c.v[j]) + " outside [" + number(bounds.lower[j]) +
+                             ", " + number(bounds.upper[j]) + "] rad/s");
       }
-      if (std::abs(c.a[j]) > limits.acceleration[j]) {
-        return Status::error(where(i, j) + "acceleration " + std::to_string(c.a[j]) + " over " +
-                             std::to_string(limits.acceleration[j]) + " rad/s^2");
+      if (std::abs(c.a[j]) > limits.acceleration[j] + kAccelerationRounding) {
+        return Status::error(where(i, j) + "acceleration " + number(c.a[j]) + " over " +
+                             number(limits.acceleration[j]) + " rad/s^2");
       }
-      if (std::abs(c.j[j]) > limits.jerk[j]) {
-        return Status::error(where(i, j) + "jerk " + std::to_string(c.j[j]) + " over " +
-                             std::to_string(limits.jerk[j]) + " rad/s^3");
+      if (std::abs(c.j[j]) > limits.jerk[j] + kJerkRounding) {
+        return Status::error(where(i, j) + "jerk " + number(c.j[j]) + " over " + number(limits.jerk[j]) +
+                             " rad/s^3");
       }
     }
     if (c.finished && i + 1 != commands.size()) {

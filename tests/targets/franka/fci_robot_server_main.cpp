@@ -109,7 +109,15 @@ int main(int argc, char** argv) {
   const i2a::Status check =
       i2a::franka_test::check_command_stream(config.model, server.commands(), c.start_q, ends ? &goal : nullptr);
   if (!check.is_ok()) {
-    std::printf("VIOLATION: %s\n", check.message().c_str());
+    std::printf("VIOLATION: %s\ncommands around it (index, state answered, ticks carried before, joint 1 q, v, a):\n",
+                check.message().c_str());
+    size_t worst = 0;  // the first command outside the limits is named in the message; show its neighbourhood
+    std::sscanf(check.message().c_str(), "command %zu", &worst);
+    const auto& cs = server.commands();
+    for (size_t i = worst >= 4 ? worst - 4 : 0; i < cs.size() && i <= worst + 2; ++i) {
+      std::printf("  %zu %llu %d %.9f %.6f %.3f\n", i, static_cast<unsigned long long>(cs[i].state_id),
+                  cs[i].carried_before, cs[i].q_c[0], cs[i].v[0], cs[i].a[0]);
+    }
     return 1;
   }
   std::printf("every command inside the %s limits%s\n", i2a::robot::robot_model_name(config.model),

@@ -102,6 +102,9 @@ void print_server(const char* what, const FciRobotServer& server) {
 
 void expect_at_goal_inside_the_limits(const FciRobotServer& server, const control::JointMoveReport& r,
                                       const JointVector& start, const JointVector& goal) {
+  std::printf("  loop: %lld ticks, %lld missed, %lld commands changed by the rate limiter\n",
+              static_cast<long long>(r.ticks), static_cast<long long>(r.missed_ticks),
+              static_cast<long long>(r.limit_interventions));
   ASSERT_TRUE(r.status.is_ok()) << r.status.message();
   EXPECT_EQ(r.error, targets::TargetError::kNone);
   EXPECT_EQ(server.counters().motions, 1);
