@@ -59,6 +59,19 @@ RadiusGrid::RadiusGrid(const std::vector<Eigen::Vector3d>& points, double radius
   }
 }
 
+RadiusGrid::Block RadiusGrid::block_around(const Eigen::Vector3d& c) const {
+  const auto range = [](double v, int64_t n, int64_t* lo, int64_t* hi) {
+    const int64_t i = static_cast<int64_t>(std::floor(v));
+    *lo = std::max<int64_t>(0, i - 1);
+    *hi = std::min<int64_t>(n - 1, i + 1);
+  };
+  Block b{};
+  range(c.x(), nx_, &b.x0, &b.x1);
+  range(c.y(), ny_, &b.y0, &b.y1);
+  range(c.z(), nz_, &b.z0, &b.z1);
+  return b;
+}
+
 void RadiusGrid::nearest(const Eigen::Vector3d& q, size_t* index, double* squared_distance) const {
   if (fallback_ == nullptr) std::abort();  // programming error: unbounded query without a fallback
   fallback_->nearest(q, index, squared_distance);
@@ -71,15 +84,7 @@ size_t RadiusGrid::neighbourhood_count(const Eigen::Vector3d& q) const {
         c.z() < static_cast<double>(nz_ + 1))) {
     return 0;
   }
-  const auto range = [](double v, int64_t n, int64_t* lo, int64_t* hi) {
-    const int64_t i = static_cast<int64_t>(std::floor(v));
-    *lo = std::max<int64_t>(0, i - 1);
-    *hi = std::min<int64_t>(n - 1, i + 1);
-  };
-  int64_t x0, x1, y0, y1, z0, z1;
-  range(c.x(), nx_, &x0, &x1);
-  range(c.y(), ny_, &y0, &y1);
-  range(c.z(), nz_, &z0, &z1);
+  const auto [x0, x1, y0, y1, z0, z1] = block_around(c);
   size_t count = 0;
   for (int64_t x = x0; x <= x1; ++x) {
     for (int64_t y = y0; y <= y1; ++y) {
@@ -97,15 +102,7 @@ bool RadiusGrid::nearest_k(const Eigen::Vector3d& q, size_t k, std::vector<std::
         c.z() < static_cast<double>(nz_))) {
     return false;  // outside the points' box (NaN included): the block bound below would not hold
   }
-  const auto range = [](double v, int64_t n, int64_t* lo, int64_t* hi) {
-    const int64_t i = static_cast<int64_t>(std::floor(v));
-    *lo = std::max<int64_t>(0, i - 1);
-    *hi = std::min<int64_t>(n - 1, i + 1);
-  };
-  int64_t x0, x1, y0, y1, z0, z1;
-  range(c.x(), nx_, &x0, &x1);
-  range(c.y(), ny_, &y0, &y1);
-  range(c.z(), nz_, &z0, &z1);
+  const auto [x0, x1, y0, y1, z0, z1] = block_around(c);
   scratch->clear();
   for (int64_t x = x0; x <= x1; ++x) {
     for (int64_t y = y0; y <= y1; ++y) {
@@ -149,15 +146,7 @@ bool RadiusGrid::nearest_within(const Eigen::Vector3d& q, double max_squared_dis
   }
   // Points are clamped into the border cells, so border cells are searched
   // whenever the query is within a cell of them.
-  const auto range = [](double v, int64_t n, int64_t* lo, int64_t* hi) {
-    const int64_t i = static_cast<int64_t>(std::floor(v));
-    *lo = std::max<int64_t>(0, i - 1);
-    *hi = std::min<int64_t>(n - 1, i + 1);
-  };
-  int64_t x0, x1, y0, y1, z0, z1;
-  range(c.x(), nx_, &x0, &x1);
-  range(c.y(), ny_, &y0, &y1);
-  range(c.z(), nz_, &z0, &z1);
+  const auto [x0, x1, y0, y1, z0, z1] = block_around(c);
   double best = max_squared_distance;
   uint32_t best_index = std::numeric_limits<uint32_t>::max();
   bool found = false;

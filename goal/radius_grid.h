@@ -55,6 +55,13 @@ class RadiusGrid final : public NearestSearch {
     double x, y, z;
     uint32_t index;
   };
+  // The cells within one of the cell holding grid coordinate c (q - origin
+  // in cells), clamped to the grid: inclusive index ranges per axis.
+  struct Block {
+    int64_t x0, x1, y0, y1, z0, z1;
+  };
+  Block block_around(const Eigen::Vector3d& c) const;
+
   const std::vector<Eigen::Vector3d>* points_;
   const NearestSearch* fallback_;
   double radius_ = 0.0, cell_ = 0.0, inv_cell_ = 0.0;
