@@ -102,19 +102,11 @@ bool RadiusGrid::nearest_k(const Eigen::Vector3d& q, size_t k, std::vector<std::
         c.z() < static_cast<double>(nz_))) {
     return false;  // outside the points' box (NaN included): the block bound below would not hold
   }
-  const auto [x0, x1, y0, y1, z0, z1] = block_around(c);
   scratch->clear();
-  for (int64_t x = x0; x <= x1; ++x) {
-    for (int64_t y = y0; y <= y1; ++y) {
-      const size_t column = static_cast<size_t>((x * ny_ + y) * nz_);
-      const uint32_t b = start_[column + static_cast<size_t>(z0)], e = start_[column + static_cast<size_t>(z1) + 1];
-      for (uint32_t m = b; m < e; ++m) {
-        const Entry& p = sorted_[m];
-        const double dx = q.x() - p.x, dy = q.y() - p.y, dz = q.z() - p.z;
-        scratch->emplace_back(dx * dx + dy * dy + dz * dz, p.index);
-      }
-    }
-  }
+  for_each_in(block_around(c), [&](const Entry& p) {
+    const double dx = q.x() - p.x, dy = q.y() - p.y, dz = q.z() - p.z;
+    scratch->emplace_back(dx * dx + dy * dy + dz * dz, p.index);
+  });
   if (scratch->size() < k) return false;
   const auto kth = scratch->begin() + static_cast<std::ptrdiff_t>(k);
   std::nth_element(scratch->begin(), kth - 1, scratch->end());
@@ -146,28 +138,20 @@ bool RadiusGrid::nearest_within(const Eigen::Vector3d& q, double max_squared_dis
   }
   // Points are clamped into the border cells, so border cells are searched
   // whenever the query is within a cell of them.
-  const auto [x0, x1, y0, y1, z0, z1] = block_around(c);
   double best = max_squared_distance;
   uint32_t best_index = std::numeric_limits<uint32_t>::max();
   bool found = false;
-  for (int64_t x = x0; x <= x1; ++x) {
-    for (int64_t y = y0; y <= y1; ++y) {
-      const size_t column = static_cast<size_t>((x * ny_ + y) * nz_);
-      const uint32_t b = start_[column + static_cast<size_t>(z0)], e = start_[column + static_cast<size_t>(z1) + 1];
-      for (uint32_t k = b; k < e; ++k) {
-        const Entry& p = sorted_[k];
-        const double dx = q.x() - p.x, dy = q.y() - p.y, dz = q.z() - p.z;
-        const double d2 = dx * dx + dy * dy + dz * dz;
-        // Strictly within the bound, as the interface says; ties go to the
-        // lowest index whatever the cell order.
-        if (d2 < best || (found && d2 == best && p.index < best_index)) {
-          best = d2;
-          best_index = p.index;
-          found = true;
-        }
-      }
+  for_each_in(block_around(c), [&](const Entry& p) {
+    const double dx = q.x() - p.x, dy = q.y() - p.y, dz = q.z() - p.z;
+    const double d2 = dx * dx + dy * dy + dz * dz;
+    // Strictly within the bound, as the interface says; ties go to the
+    // lowest index whatever the cell order.
+    if (d2 < best || (found && d2 == best && p.index < best_index)) {
+      best = d2;
+      best_index = p.index;
+      found = true;
     }
-  }
+  });
   if (!found) return false;
   *index = best_index;
   *squared_distance = best;

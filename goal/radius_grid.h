@@ -61,6 +61,18 @@ class RadiusGrid final : public NearestSearch {
     int64_t x0, x1, y0, y1, z0, z1;
   };
   Block block_around(const Eigen::Vector3d& c) const;
+  // Calls visit(entry) for every point in the block's cells.
+  template <typename Visit>
+  void for_each_in(const Block& b, Visit&& visit) const {
+    for (int64_t x = b.x0; x <= b.x1; ++x) {
+      for (int64_t y = b.y0; y <= b.y1; ++y) {
+        const size_t column = static_cast<size_t>((x * ny_ + y) * nz_);
+        const uint32_t first = start_[column + static_cast<size_t>(b.z0)];
+        const uint32_t end = start_[column + static_cast<size_t>(b.z1) + 1];
+        for (uint32_t m = first; m < end; ++m) visit(sorted_[m]);
+      }
+    }
+  }
 
   const std::vector<Eigen::Vector3d>* points_;
   const NearestSearch* fallback_;
