@@ -15,6 +15,13 @@ bool all_finite(const JointVector& v) {
   }
   return true;
 }
+
+// The robot's q_d differs from the loop's last command by more than
+// rounding: the robot did not apply it. The targets copy the command's
+// doubles (the simulator and the FCI bit for bit), so any real drop is a
+// whole tick of motion, far above this unless the arm is all but at rest,
+// where a missed drop changes nothing the guard would see.
+constexpr double kDroppedCommandTolerance = 1e-12;
 }  // namespace
 
 double gripper_opening_after(const targets::GripperCommand& command, double opening) noexcept {
@@ -197,9 +204,27 @@ targets::JointCommand ControlLoop::on_tick(const targets::RobotState& state, int
       hold_q_ = x.q;  // at rest at the end: a successor may start from it
     }
   }
-  // Missed ticks: start a correction from the carried-on command.
-  if (elapsed > 1) history_ = motion::extrapolate(history_, elapsed - 1);
-  if (elapsed > 1 && config_.rejoin_ticks > 0) {
+  // What the robot holds now. The loop's own model: its last command,
+  // carried on over missed ticks with constant acceleration. The robot's
+  // state says what it really holds (q_d, dq_d, ddq_d: libfranka's
+  // limitRate limits against exactly those); the two differ when a command
+  // arrived too late and the robot dropped it, carrying the one before on.
+  // The guard then checks against what the robot holds, not what the loop
+  // believes it sent.
+  const motion::CommandHistory modelled = elapsed > 1 ? motion::extrapolate(history_, elapsed - 1) : history_;
+  bool dropped = false;
+  if (elapsed > 0 && all_finite(state.q_d) && all_finite(state.dq_d) && all_finite(state.ddq_d)) {
+    history_ = motion::CommandHistory{state.q_d, state.dq_d, state.ddq_d};
+    for (int j = 0; j < kArmDof; ++j) {
+      if (std::abs(history_.q[j] - modelled.q[j]) > kDroppedCommandTolerance) dropped = true;
+    }
+    if (dropped) counters_.dropped_commands.fetch_add(1, std::memory_order_relaxed);
+  } else {
+    history_ = modelled;
+  }
+  // Missed ticks or a dropped command: start a correction from the
+  // carried-on command.
+  if ((elapsed > 1 || dropped) && config_.rejoin_ticks > 0) {
     const double dt = motion::kTickSeconds;
     JointVector e{}, de{}, dde{};
     for (int j = 0; j < kArmDof; ++j) {
@@ -259,6 +284,7 @@ targets::JointCommand ControlLoop::on_tick(const targets::RobotState& state, int
   record.chunk_id = mode_ == ControlMode::kHold ? 0 : active_id_;
   record.mode = static_cast<uint8_t>(mode_);
   record.limited = was_limited;
+  record.dropped = dropped ? 1 : 0;
   record.q = state.q;
   record.q_c = limited;
   record.dq_c = dq_c;

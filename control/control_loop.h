@@ -12,8 +12,10 @@
 //      starts from the trajectory being followed (chunk.h); drop a chunk
 //      whose tick has passed (stale) or whose base is not what runs;
 //   4. command q(s(t)) of the active trajectory (the hold pose at rest);
-//      after missed ticks (the controller carried the last command on with
-//      constant acceleration) add a correction that starts where that
+//      take what the robot holds from its state (q_d, dq_d, ddq_d, as
+//      libfranka's limitRate does); after missed ticks (the controller
+//      carried the last command on with constant acceleration) or a
+//      command the robot dropped as late, add a correction that starts where that
 //      carried-on command is, in position, velocity and acceleration, and
 //      fades to zero over rejoin_ticks (a quintic), so the arm rejoins the
 //      checked path without a step;
@@ -48,7 +50,7 @@ namespace i2a::control {
 enum class ControlMode : uint8_t { kHold = 0, kFollow = 1, kBrake = 2 };
 
 struct LoopConfig {
-  robot::RobotModel model = robot::RobotModel::kPanda;
+  robot::ArmModel model = robot::panda_arm();
   int64_t heartbeat_timeout_ticks = 300;  // no heartbeat this long while moving: brake
   int64_t rejoin_ticks = 150;             // after missed ticks, back on the trajectory within this
   double gripper_opening = robot::kMaxGripperOpening;  // m, the fingers' opening when the loop starts
@@ -76,6 +78,11 @@ struct LoopCounters {
   // Ticks on which the guard changed the command and the way back to the
   // path was planned again from the command sent.
   std::atomic<int64_t> rejoin_replans{0};
+  // Ticks whose state showed the robot holding something other than the
+  // loop's last command (carried on over missed ticks): a command that
+  // arrived too late and was dropped. The loop then limits against the
+  // state's q_d, dq_d, ddq_d and rejoins the path from there.
+  std::atomic<int64_t> dropped_commands{0};
   std::atomic<uint64_t> last_consumed_id{0};
 };
 

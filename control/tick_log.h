@@ -19,6 +19,7 @@ struct TickRecord {
   uint64_t chunk_id = 0;    // trajectory being followed (0: hold)
   uint8_t mode = 0;         // ControlMode
   uint8_t limited = 0;      // 1 when the rate limiter changed the command
+  uint8_t dropped = 0;      // 1 when the state showed the last command dropped (not applied)
   robot::JointVector q{};   // measured
   robot::JointVector q_c{};  // commanded
   robot::JointVector dq_c{};  // commanded velocity (trajectory)

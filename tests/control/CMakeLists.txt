@@ -26,3 +26,7 @@ i2a_add_gtest(control_joint_move_test
 i2a_add_gtest(control_latency_histogram_test
   SOURCES latency_histogram_test.cpp
   LIBS)
+# Commands the robot drops as late (the state's q_d says what it holds).
+i2a_add_gtest(control_dropped_command_test
+  SOURCES dropped_command_test.cpp
+  LIBS i2a_control i2a_target_sim)
