@@ -6,8 +6,12 @@
 // Switch rule (control/control_loop.h): the planner computed the path's
 // start from the running trajectory `based_on` at tick `switch_tick`, so
 // the loop switches exactly at that tick, and only if `based_on` is still
-// what it runs; a chunk that arrives after its tick is stale and dropped
-// (the planner re-plans from the newer state).
+// what it runs. Missed ticks that jump over the switch tick do not void
+// the chunk: the loop takes it at the first tick after the gap (it
+// continues the running trajectory there) and rejoins it from the
+// carried-on command. A chunk the loop sees only after a tick at or past
+// its switch tick has run is stale and dropped (the planner re-plans from
+// the newer state).
 //
 // When the running motion cannot blend into the new path (too fast for
 // it), the planner asks for a stop first: at brake_tick the loop replaces

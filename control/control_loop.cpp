@@ -99,7 +99,13 @@ void ControlLoop::take_chunks() noexcept {
       }
     }
     if (chunk->switch_tick > tick_) return;  // its time has not come
-    bool take = chunk->switch_tick == tick_;
+    // Due now, or at a tick the gap of missed ticks just passed jumped
+    // over: the chunk continues the trajectory at its switch tick (in
+    // position, velocity and acceleration), so it is followed from there at
+    // its own time and the carried-on command rejoins it, as it would have
+    // rejoined the old path. Only a chunk whose tick passed before the last
+    // tick that ran is stale.
+    bool take = chunk->switch_tick > previous_tick_;
     if (!take) {
       counters_.chunks_stale.fetch_add(1, std::memory_order_relaxed);
       // Its stop-first brake ran: the running trajectory is no longer the
@@ -152,6 +158,7 @@ void ControlLoop::fire_gripper(double s) noexcept {
 }
 
 targets::JointCommand ControlLoop::on_tick(const targets::RobotState& state, int elapsed) noexcept {
+  previous_tick_ = started_ ? tick_ : -1;
   if (!started_) {
     started_ = true;
     tick_ = 0;

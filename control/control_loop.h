@@ -8,9 +8,10 @@
 //   2. watchdog: a brake request, or no heartbeat from the inference side
 //      for heartbeat_timeout_ticks while moving, replaces the rest of the
 //      motion by the quickest stop on the same path inside the limits;
-//   3. take a chunk from the mailbox whose switch tick is now and which
-//      starts from the trajectory being followed (chunk.h); drop a chunk
-//      whose tick has passed (stale) or whose base is not what runs;
+//   3. take a chunk from the mailbox whose switch tick is now (or fell in
+//      the gap of missed ticks just passed) and which starts from the
+//      trajectory being followed (chunk.h); drop a chunk whose tick passed
+//      before the last tick that ran (stale) or whose base is not what runs;
 //   4. command q(s(t)) of the active trajectory (the hold pose at rest);
 //      take what the robot holds from its state (q_d, dq_d, ddq_d, as
 //      libfranka's limitRate does); after missed ticks (the controller
@@ -127,6 +128,7 @@ class ControlLoop final : public targets::TickHandler {
   // Loop-thread state.
   bool started_ = false;
   int64_t tick_ = 0;
+  int64_t previous_tick_ = -1;  // the tick before this one (-1 on the first)
   ControlMode mode_ = ControlMode::kHold;
   Chunk active_;               // copy of the chunk being followed
   uint64_t active_id_ = 0;

@@ -292,8 +292,10 @@ TEST(ControlLoop, ASlowFirstInferenceStartsFromRestWithoutAJump) {
   for (int k = 0; k < 900; ++k) EXPECT_EQ(driver->commands[static_cast<size_t>(k)], sim_config.initial_q);
 }
 
-TEST(ControlLoop, AChunkWhoseTickHasPassedIsDroppedAndTheMotionGoesOn) {
-  // Missed ticks jump the loop past a chunk's switch tick.
+TEST(ControlLoop, AChunkWhoseSwitchTickAGapJumpedOverIsTakenAfterTheGap) {
+  // Missed ticks jump the loop past a chunk's switch tick: the chunk
+  // continues the running trajectory there, so the loop takes it at the
+  // first tick after the gap and rejoins it from the carried-on command.
   class JumpPacer final : public targets::TickPacer {
    public:
     int calls = 0;
@@ -307,7 +309,6 @@ TEST(ControlLoop, AChunkWhoseTickHasPassedIsDroppedAndTheMotionGoesOn) {
   planner_config.lead_ticks = 10;
   ChunkPlanner planner(loop, planner_config);
   const JointVector a = offset(robot::kReadyPose, 0.6, 0.2), b = offset(robot::kReadyPose, -0.2, 0.3, 0.3);
-  int stale_submitted = 0;
   ScriptedLoop driver(loop, [&](int64_t tick, const targets::RobotState& s) {
     loop.heartbeat();
     SubmitResult r;
@@ -316,19 +317,46 @@ TEST(ControlLoop, AChunkWhoseTickHasPassedIsDroppedAndTheMotionGoesOn) {
     }
     if (tick == 995) {  // its switch tick 1005 is jumped over (ticks 1000 -> 1014)
       ASSERT_TRUE(planner.submit(std::span<const JointVector>(&b, 1), tick, s.q, &r).is_ok());
-      ++stale_submitted;
-    }
-    if (tick == 1100 && loop.chunks().size() == 0) {  // re-planned from the newer state
-      ASSERT_TRUE(planner.submit(std::span<const JointVector>(&b, 1), tick, s.q, &r).is_ok());
       EXPECT_TRUE(r.blended);
     }
   }, 6000);
   ASSERT_EQ(sim.run(driver), targets::TargetError::kNone) << targets::target_error_name(sim.last_motion().error);
-  EXPECT_EQ(stale_submitted, 1);
-  EXPECT_EQ(loop.counters().chunks_stale.load(), 1);
+  EXPECT_EQ(loop.counters().chunks_stale.load(), 0);
   EXPECT_EQ(loop.counters().chunks_switched.load(), 2);
   EXPECT_EQ(loop.counters().missed_ticks.load(), 14);
+  EXPECT_GE(loop.counters().rejoins.load(), 1);
   EXPECT_LT(max_abs_diff(driver.commands.back(), b), 1e-12);
+}
+
+// A chunk the loop sees only after its switch tick has run (the planning
+// thread was late) is stale: dropped, nothing moves; a chunk planned again
+// from the newer state runs.
+TEST(ControlLoop, AChunkThatArrivesAfterItsTickIsStaleAndDropped) {
+  targets::SimTarget sim(targets::SimConfig{});
+  ControlLoop loop(LoopConfig{});
+  PlannerConfig late_config;
+  late_config.lead_ticks = 0;  // switch at the tick the planner read: already run when the loop looks
+  ChunkPlanner late(loop, late_config);
+  ChunkPlanner planner(loop, PlannerConfig{});
+  const JointVector a = offset(robot::kReadyPose, 0.3, 0.2);
+  ScriptedLoop driver(loop, [&](int64_t tick, const targets::RobotState& s) {
+    loop.heartbeat();
+    SubmitResult r;
+    if (tick == 5 || tick == 50) {
+      ASSERT_TRUE(late.submit(std::span<const JointVector>(&a, 1), tick, s.q, &r).is_ok());
+    }
+    if (tick == 100) {
+      ASSERT_TRUE(planner.submit(std::span<const JointVector>(&a, 1), tick, s.q, &r).is_ok());
+    }
+    if (tick == 99) {
+      EXPECT_EQ(loop.status().mode, ControlMode::kHold);
+      EXPECT_LT(max_abs_diff(s.q, robot::kReadyPose), 1e-15);  // nothing moved
+    }
+  }, 4000);
+  ASSERT_EQ(sim.run(driver), targets::TargetError::kNone) << targets::target_error_name(sim.last_motion().error);
+  EXPECT_EQ(loop.counters().chunks_stale.load(), 2);
+  EXPECT_EQ(loop.counters().chunks_switched.load(), 1);
+  EXPECT_LT(max_abs_diff(driver.commands.back(), a), 1e-12);
 }
 
 // The arm moves towards `far`; a chunk predicted from an observation 0.4 s
@@ -398,9 +426,10 @@ TEST(ControlLoop, AChunkTheMotionCannotBlendIntoStartsAfterAStop) {
   EXPECT_LT(max_abs_diff(driver->commands.back(), end), 1e-12);
 }
 
-TEST(ControlLoop, ManyDroppedChunksDoNotLoseTheRunningOne) {
-  // Five chunks in a row go stale (missed ticks jump their switch tick);
-  // the planner still knows the running chunk and the sixth blends into it.
+TEST(ControlLoop, ChunksWhoseSwitchTicksGapsJumpOverAreAllTaken) {
+  // Five chunks in a row have their switch tick jumped over by missed
+  // ticks: each is taken after its gap, blended into the one before, and
+  // the sixth (no gap) too; nothing goes stale.
   class JumpOnRequest final : public targets::TickPacer {
    public:
     bool jump = false;
@@ -434,10 +463,12 @@ TEST(ControlLoop, ManyDroppedChunksDoNotLoseTheRunningOne) {
   }, 5000);
   ASSERT_EQ(sim.run(driver), targets::TargetError::kNone) << targets::target_error_name(sim.last_motion().error);
   EXPECT_EQ(submitted, 6);
-  EXPECT_EQ(loop.counters().chunks_stale.load(), 5);
-  EXPECT_EQ(loop.counters().chunks_switched.load(), 2);
+  EXPECT_EQ(loop.counters().chunks_stale.load(), 0);
+  EXPECT_EQ(loop.counters().chunks_switched.load(), 7);
+  EXPECT_EQ(loop.counters().missed_ticks.load(), 5 * 14);
   EXPECT_TRUE(last.blended);
-  EXPECT_EQ(loop.counters().limit_interventions.load(), 0);
+  const JointVector last_goal = offset(robot::kReadyPose, 1.5, 0.4, 0.5 + 0.06);
+  EXPECT_LT(max_abs_diff(driver.commands.back(), last_goal), 1e-12);
 }
 
 TEST(ControlLoop, WatchdogBrakesInsideTheLimitsWhenHeartbeatsStop) {
