@@ -19,7 +19,8 @@ foreach(module
     test_training_losses
     test_training_model
     test_training_canonical
-    test_training_export)
+    test_training_export
+    test_training_diagnose)
   add_test(NAME python.${module}
            COMMAND ${I2A_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/run_unittest.py ${module}
            WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR})

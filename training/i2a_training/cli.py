@@ -135,6 +135,29 @@ def cmd_eval(a) -> int:
     return 0
 
 
+def cmd_diagnose(a) -> int:
+    """The place diagnosis of a checkpoint (diagnose.py), as JSON."""
+    from . import diagnose
+    setup_determinism(a.threads)
+    sd, _, it = load_checkpoint(a.checkpoint)
+    with open(a.report) as f:
+        rep = json.load(f)
+    from i2a_reference.config import config_from_dict
+    cfg = config_from_dict(rep["config"])
+    canonical = bool(rep.get("training", {}).get("canonical_yaw", False))
+    held = load_demonstrations(a.data, a.episodes, canonical)
+    train_demos = load_demonstrations(a.train_data, None, canonical) if a.train_data else held
+    mean_pre = np.mean([e.action[diagnose.PRE_PLACE, :3] for e in train_demos.episodes], axis=0)
+    res = {"iteration": it, "place_fit_train": diagnose.place_fit(train_demos),
+           "place_fit_held_out": diagnose.place_fit(held)}
+    if cfg.transformation_token:
+        res["token"] = diagnose.collinearity(diagnose.token_jacobian(
+            sd, np.stack([e.t_obj for e in held.episodes])))
+        res["pre_place"] = diagnose.token_response(sd, cfg, held, mean_pre, seed=a.seed)
+    print(json.dumps(res, indent=1))
+    return 0
+
+
 def cmd_bench(a) -> int:
     """Median seconds per training step of a configuration (warm steps only)."""
     setup_determinism(a.threads)
@@ -196,6 +219,15 @@ def build_parser() -> argparse.ArgumentParser:
     e.add_argument("--canonical-yaw", action="store_true",
                    help="score against canonical yaw labels (implied when the report's run used them)")
     e.add_argument("--threads", type=int, default=2)
+    dg = sub.add_parser("diagnose", help="why a checkpoint does not place: the pre-place label against "
+                                         "T_obj, what the transformation token carries (diagnose.py)")
+    dg.add_argument("checkpoint")
+    dg.add_argument("--report", required=True, help="its training_report.json (for the config)")
+    dg.add_argument("--data", required=True, help="held-out demonstrations")
+    dg.add_argument("--train-data", help="training demonstrations (the mean pre-place, the label fit)")
+    dg.add_argument("--episodes", type=int, default=None)
+    dg.add_argument("--seed", type=int, default=0)
+    dg.add_argument("--threads", type=int, default=1)
     lb = sub.add_parser("labels", help="the expert's hand yaws against the canonical ones (canonical.py)")
     lb.add_argument("--data", required=True)
     b = sub.add_parser("bench", help="seconds per training step of a configuration")
@@ -212,6 +244,8 @@ def main(argv: Optional[List[str]] = None) -> int:
         return cmd_train(a, argv)
     if a.command == "eval":
         return cmd_eval(a)
+    if a.command == "diagnose":
+        return cmd_diagnose(a)
     if a.command == "labels":
         from .canonical import label_statistics
         print(json.dumps(label_statistics(a.data), indent=1))
