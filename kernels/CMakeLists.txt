@@ -13,6 +13,7 @@ add_library(i2a_kernels STATIC
   conv2d/conv_pack.cpp
   norm/layernorm_scalar.cpp
   attention/softmax_scalar.cpp
+  attention/softmax_exp_scalar.cpp
   attention/rotary_scalar.cpp
   resize/bilinear_scalar.cpp)
 target_include_directories(i2a_kernels PUBLIC ${PROJECT_SOURCE_DIR})

@@ -31,6 +31,7 @@ void fill_scalar(KernelTable* t) {
   t->avgpool = avgpool_scalar;
   t->layernorm = layernorm_scalar;
   t->softmax_rows = softmax_rows_scalar;
+  t->softmax_exp_rows = softmax_exp_f32_fma_lanes16_scalar;
   t->rotary_apply = rotary_apply_scalar;
   t->bilinear_resize = bilinear_resize_scalar;
   t->gemm_packed = {gemm_f32_fma_k256_packed_4x16_scalar, 16};
@@ -46,6 +47,7 @@ void fill_avx2(KernelTable* t) {
   t->gemm_packed = {gemm_f32_fma_k256_packed_6x16_avx2, 16};
   t->gemm_packed_narrow = {gemm_f32_fma_k256_packed_12x8_avx2, 8};
   t->softmax_rows = softmax_rows_avx2;
+  t->softmax_exp_rows = softmax_exp_f32_fma_lanes16_avx2;
   t->conv_implicit = {conv2d_f32_fma_k256_implicit_6x16_avx2, 16};
 }
 
@@ -55,6 +57,7 @@ void fill_avx512(KernelTable* t) {
   t->gemm_packed = {gemm_f32_fma_k256_packed_12x32_avx512, 32};
   t->gemm_packed_narrow = {gemm_f32_fma_k256_packed_16x16_avx512, 16};
   t->softmax_rows = softmax_rows_avx512;
+  t->softmax_exp_rows = softmax_exp_f32_fma_lanes16_avx512;
   t->conv_implicit = {conv2d_f32_fma_k256_implicit_12x32_avx512, 32};
 }
 #endif
@@ -66,6 +69,7 @@ void fill_neon(KernelTable* t) {
   t->gemm_packed = {gemm_f32_fma_k256_packed_6x16_neon, 16};
   t->gemm_packed_narrow = {gemm_f32_fma_k256_packed_12x8_neon, 8};
   t->softmax_rows = softmax_rows_neon;
+  t->softmax_exp_rows = softmax_exp_f32_fma_lanes16_neon;
   t->conv_implicit = {conv2d_f32_fma_k256_implicit_6x16_neon, 16};
 }
 #endif

@@ -19,6 +19,7 @@
 
 #include "common/status.h"
 #include "kernels/attention/softmax.h"
+#include "kernels/attention/softmax_exp.h"
 #include "kernels/attention/rotary.h"
 #include "kernels/conv2d/conv2d.h"
 #include "kernels/conv2d/conv_gemm.h"
@@ -48,6 +49,7 @@ struct KernelTable {
   AvgPoolFn avgpool = nullptr;
   LayerNormFn layernorm = nullptr;
   SoftmaxFn softmax_rows = nullptr;
+  SoftmaxExpFn softmax_exp_rows = nullptr;  // the head's attention (softmax_exp.h)
   RotaryFn rotary_apply = nullptr;
   BilinearFn bilinear_resize = nullptr;
 };

@@ -29,6 +29,17 @@
 #define I2A_SOFTMAX_ISA_KERNELS(X)
 #endif
 #define I2A_SOFTMAX_KERNELS(X) X(softmax, softmax_rows_scalar, ::i2a::kernels::Isa::kScalar) I2A_SOFTMAX_ISA_KERNELS(X)
+#if defined(__x86_64__)
+#define I2A_SOFTMAX_EXP_ISA_KERNELS(X)                                                  \
+  X(softmax_exp, softmax_exp_f32_fma_lanes16_avx2, ::i2a::kernels::Isa::kAvx2)          \
+  X(softmax_exp, softmax_exp_f32_fma_lanes16_avx512, ::i2a::kernels::Isa::kAvx512)
+#elif defined(__aarch64__)
+#define I2A_SOFTMAX_EXP_ISA_KERNELS(X) X(softmax_exp, softmax_exp_f32_fma_lanes16_neon, ::i2a::kernels::Isa::kNeon)
+#else
+#define I2A_SOFTMAX_EXP_ISA_KERNELS(X)
+#endif
+#define I2A_SOFTMAX_EXP_KERNELS(X) \
+  X(softmax_exp, softmax_exp_f32_fma_lanes16_scalar, ::i2a::kernels::Isa::kScalar) I2A_SOFTMAX_EXP_ISA_KERNELS(X)
 #define I2A_ROTARY_KERNELS(X) X(rotary, rotary_apply_scalar, ::i2a::kernels::Isa::kScalar)
 #define I2A_BILINEAR_KERNELS(X) X(bilinear, bilinear_resize_scalar, ::i2a::kernels::Isa::kScalar)
 

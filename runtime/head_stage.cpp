@@ -66,7 +66,8 @@ void run_head(EngineCore& core, int64_t b, int64_t L, int64_t t) {
   const Dims& d = core.d;
   Buffers& buf = core.buf;
   const ModelWeights& w = core.w;
-  const OpContext ctx = core.ctx(Precision::kFmaK256);
+  OpContext ctx = core.ctx(Precision::kFmaK256);
+  if (!core.options.reference_head_softmax) ctx.softmax = AttentionSoftmax::kDeferred;
   const LayerScratch sc = head_scratch(core);
   const int64_t F = d.F;
   const int64_t S = L + d.nfps;

@@ -35,9 +35,9 @@ kernels::GemmFn gemm_for(const kernels::KernelTable& k, Precision p) {
 }
 
 AttentionScratchSize attention_scratch_size(const kernels::KernelTable& k, int64_t head_dim, int64_t max_keys,
-                                            int64_t max_scores) {
+                                            int64_t max_scores, int64_t max_queries) {
   return {kernels::packed_b_floats(head_dim, max_keys, k.gemm_packed.nr),
-          kernels::packed_b_floats(max_keys, head_dim, k.gemm_packed_narrow.nr), max_scores};
+          kernels::packed_b_floats(max_keys, head_dim, k.gemm_packed_narrow.nr), max_scores + max_queries};
 }
 
 void packed_gemm(const OpContext& ctx, const kernels::PackedGemm& kernel, const kernels::PackedGemmArgs& g) {
@@ -206,7 +206,12 @@ void attention(const OpContext& ctx, int64_t heads, int64_t t, int64_t s, int64_
     g.c = sc;
     g.ldc = s;
     wide.fn(g, {0, t, 0, s});
-    ctx.k->softmax_rows(sc, s, s, 0, t);
+    float* inv_sum = sc + t * s;
+    if (ctx.softmax == AttentionSoftmax::kDeferred) {
+      ctx.k->softmax_exp_rows(sc, s, s, 0, t, inv_sum);
+    } else {
+      ctx.k->softmax_rows(sc, s, s, 0, t);
+    }
     kernels::PackedGemmArgs p;
     p.M = t;
     p.N = hd;
@@ -217,6 +222,12 @@ void attention(const OpContext& ctx, int64_t heads, int64_t t, int64_t s, int64_
     p.c = out + h * hd;
     p.ldc = f;
     narrow.fn(p, {0, t, 0, hd});
+    if (ctx.softmax == AttentionSoftmax::kDeferred) {
+      for (int64_t r = 0; r < t; ++r) {
+        float* o = out + r * f + h * hd;
+        for (int64_t i = 0; i < hd; ++i) o[i] *= inv_sum[r];
+      }
+    }
   };
   if (ctx.pool == nullptr || ctx.pool->threads() == 1 || t * s * hd * heads < kParallelMacs) {
     for (int64_t h = 0; h < heads; ++h) one_head(h, 0);

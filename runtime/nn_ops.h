@@ -22,23 +22,29 @@ namespace i2a::runtime {
 enum class Precision : uint8_t { kF32, kAcc64, kFmaK256 };
 kernels::GemmFn gemm_for(const kernels::KernelTable& k, Precision p);
 
+// The softmax of attention(): kNormalised = softmax_rows (softmax.h, the
+// encoder's), kDeferred = softmax_exp_rows (softmax_exp.h, the head's: the
+// 1/sum is applied to the attention output rows).
+enum class AttentionSoftmax : uint8_t { kNormalised, kDeferred };
+
 struct OpContext {
   const kernels::KernelTable* k = nullptr;
   WorkerPool* pool = nullptr;
   Precision precision = Precision::kF32;
+  AttentionSoftmax softmax = AttentionSoftmax::kNormalised;
 };
 
 // Per-thread scratch of attention(): sized by attention_scratch_size().
 struct AttentionScratch {
   float* kt[2] = {nullptr, nullptr};      // one head's keys, packed (panels over keys)
   float* vpad[2] = {nullptr, nullptr};    // one head's values, packed (narrow panels)
-  float* scores[2] = {nullptr, nullptr};  // max_queries x max_keys
+  float* scores[2] = {nullptr, nullptr};  // max_queries x max_keys, then max_queries 1/sum values
 };
 struct AttentionScratchSize {
   int64_t kt, vpad, scores;  // floats per thread
 };
 AttentionScratchSize attention_scratch_size(const kernels::KernelTable& k, int64_t head_dim, int64_t max_keys,
-                                            int64_t max_scores);
+                                            int64_t max_scores, int64_t max_queries);
 
 void gemm(const OpContext& ctx, const kernels::GemmArgs& g);
 

@@ -167,7 +167,8 @@ Status Engine::prepare(const EngineOptions& options) {
   req(&b.tpos, "traj_pos", L * F, 1, 2);
   const int64_t max_k = std::max({N, S, d.tok});
   const int64_t max_scores = std::max({N * std::max<int64_t>(d.tok, 1), d.nhist * N, L * N, S * S});
-  const AttentionScratchSize as = attention_scratch_size(*core.kernels, d.hd, max_k, max_scores);
+  const int64_t max_q = std::max({N, S, d.tok, d.nhist, L});
+  const AttentionScratchSize as = attention_scratch_size(*core.kernels, d.hd, max_k, max_scores, max_q);
   const int slots_attn = options.threads == 2 ? 2 : 1;
   for (int i = 0; i < slots_attn; ++i) {
     req(&b.attn_kt[i], "attn_kt", as.kt, 1, 2);

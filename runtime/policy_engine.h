@@ -40,6 +40,11 @@ struct EngineOptions {
   // accumulation, rounded once; scalar). docs/runtime.md §4 gives the
   // measured deviations of both on the official golden data.
   bool exact_backbone = false;
+  // Attention softmax of the denoising head: false = softmax_exp.h (FMA
+  // exponential, float sum, normalisation applied to the attention output:
+  // about half the instructions); true = the encoder's softmax.h (double
+  // sum, normalised probabilities). docs/runtime.md §4 gives the deviations.
+  bool reference_head_softmax = false;
 };
 
 struct ArenaReport {

@@ -1,14 +1,20 @@
 // bench_inference [--policy FILE | --config small|paper] [--runs N] [--batch B] [--len L]
+//                 [--threads 1|2] [--reference-head-softmax]
 //
 // Full inferences of a policy (default: the small config with seeded
-// synthetic weights, written to a temporary file) with 1 and 2 threads:
-// median, p99 and worst of the total, encoder and worst denoising step, and
-// the 2-thread / 1-thread ratio measured in the same run. Outputs of the two
-// thread counts are compared bit for bit.
+// synthetic weights, written to a temporary file) with 1 and 2 threads (or
+// only --threads N): median, p99 and worst of the total, encoder and worst
+// denoising step, the median process CPU time per inference (on a shared
+// machine the wall clock counts preemption, the CPU time does not), and the
+// 2-thread / 1-thread ratio measured in the same run. Outputs of the two
+// thread counts are compared bit for bit. --reference-head-softmax selects
+// EngineOptions::reference_head_softmax (the head's old softmax), so both
+// contracts can be timed alternately with one binary.
 #include <algorithm>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <ctime>
 #include <filesystem>
 #include <random>
 #include <string>
@@ -67,18 +73,33 @@ Inputs make_inputs(const model_format::PolicyConfig& c, int64_t B, int64_t L) {
   return x;
 }
 
+double process_cpu_ms() {
+  timespec ts{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) * 1e3 + static_cast<double>(ts.tv_nsec) * 1e-6;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   std::string policy, config = "small";
   int runs = 5;
   int64_t B = 1, L = 1;
+  int only_threads = 0;
+  bool reference_head_softmax = false;
+  for (int i = 1; i < argc; ++i)
+    if (!std::strcmp(argv[i], "--reference-head-softmax")) reference_head_softmax = true;
   for (int i = 1; i + 1 < argc; i += 2) {
+    if (!std::strcmp(argv[i], "--reference-head-softmax")) {
+      --i;
+      continue;
+    }
     if (!std::strcmp(argv[i], "--policy")) policy = argv[i + 1];
     else if (!std::strcmp(argv[i], "--config")) config = argv[i + 1];
     else if (!std::strcmp(argv[i], "--runs")) runs = std::atoi(argv[i + 1]);
     else if (!std::strcmp(argv[i], "--batch")) B = std::atoll(argv[i + 1]);
     else if (!std::strcmp(argv[i], "--len")) L = std::atoll(argv[i + 1]);
+    else if (!std::strcmp(argv[i], "--threads")) only_threads = std::atoi(argv[i + 1]);
   }
   if (policy.empty()) {
     model_format::PolicyConfig c = config == "paper" ? model_format::paper_config() : model_format::small_config();
@@ -96,6 +117,7 @@ int main(int argc, char** argv) {
   std::vector<float> outputs[3];
   double median_total[3] = {0, 0, 0};
   for (int threads = 1; threads <= 2; ++threads) {
+    if (only_threads != 0 && threads != only_threads) continue;
     auto engine = runtime::Engine::load(policy);
     if (!engine.is_ok()) {
       std::fprintf(stderr, "bench: %s\n", engine.status().message().c_str());
@@ -105,29 +127,33 @@ int main(int argc, char** argv) {
     o.threads = threads;
     o.max_batch = B;
     o.max_traj_len = L;
+    o.reference_head_softmax = reference_head_softmax;
     if (Status st = engine.value()->prepare(o); !st.is_ok()) {
       std::fprintf(stderr, "bench: %s\n", st.message().c_str());
       return 1;
     }
     const auto& c = engine.value()->config();
     Inputs x = make_inputs(c, B, L);
-    std::vector<double> total, enc, step;
+    std::vector<double> total, enc, step, cpu;
     outputs[threads].resize(static_cast<size_t>(B * L * 8));
     for (int r = 0; r < runs; ++r) {
       runtime::NoiseSource n;
       n.seed = 1;
+      const double cpu0 = process_cpu_ms();
       if (Status st = engine.value()->infer(x.in, n, outputs[threads]); !st.is_ok()) {
         std::fprintf(stderr, "bench: %s\n", st.message().c_str());
         return 1;
       }
+      cpu.push_back(process_cpu_ms() - cpu0);
       const auto& t = engine.value()->last_timing();
       total.push_back(t.total_ms);
       enc.push_back(t.encoder_ms);
       step.push_back(t.worst_step_ms);
     }
     median_total[threads] = percentile(total, 0.5);
-    std::printf("%s, B=%lld L=%lld, %d thread%s, %d runs, arena %.1f MiB\n", policy.c_str(), static_cast<long long>(B),
-                static_cast<long long>(L), threads, threads > 1 ? "s" : "", runs,
+    std::printf("%s, B=%lld L=%lld, %d thread%s, %d runs, %s head softmax, arena %.1f MiB\n", policy.c_str(),
+                static_cast<long long>(B), static_cast<long long>(L), threads, threads > 1 ? "s" : "", runs,
+                reference_head_softmax ? "reference" : "deferred",
                 static_cast<double>(engine.value()->arena_report().total_bytes) / 1048576.0);
     std::printf("  inference   median %9.1f ms  p99 %9.1f  worst %9.1f\n", percentile(total, 0.5), percentile(total, 0.99),
                 percentile(total, 1.0));
@@ -135,7 +161,9 @@ int main(int argc, char** argv) {
                 percentile(enc, 1.0));
     std::printf("  worst step  median %9.2f ms  p99 %9.2f  worst %9.2f\n", percentile(step, 0.5), percentile(step, 0.99),
                 percentile(step, 1.0));
+    std::printf("  cpu time    median %9.1f ms per inference (process, all threads)\n", percentile(cpu, 0.5));
   }
+  if (only_threads != 0) return 0;
   std::printf("ratio 2 threads / 1 thread (median inference): %.3f\n", median_total[2] / median_total[1]);
   const bool same = std::memcmp(outputs[1].data(), outputs[2].data(), outputs[1].size() * sizeof(float)) == 0;
   std::printf("outputs 1 vs 2 threads: %s\n", same ? "bit-identical" : "DIFFER");

@@ -74,9 +74,9 @@ inline typename Vec<W>::F exp_nonpositive_v(typename Vec<W>::F x) {
   return below ? F{} : y;
 }
 
-// max, then e_j in place (row of n).
+// The row's maximum: lane-wise, then across the lanes and the tail.
 template <int W>
-inline void exp_row(float* row, int64_t n) {
+inline float row_max(const float* row, int64_t n) {
   using F = typename Vec<W>::F;
   float mx = row[0];
   int64_t j = 0;
@@ -91,6 +91,13 @@ inline void exp_row(float* row, int64_t n) {
     for (int l = 0; l < W; ++l) mx = lanes[l] > mx ? lanes[l] : mx;
   }
   for (; j < n; ++j) mx = row[j] > mx ? row[j] : mx;
+  return mx;
+}
+
+// max, then e_j in place (row of n).
+template <int W>
+inline void exp_row(float* row, int64_t n) {
+  const float mx = row_max<W>(row, n);
   int64_t k = 0;
   for (; k + W <= n; k += W) store<W>(row + k, exp_nonpositive_v<W>(load<W>(row + k) - mx));
   if (k < n) {  // the tail in one padded vector: lanes are independent, so the same bits
