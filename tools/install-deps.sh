@@ -33,18 +33,26 @@ fetch_vm_kernel() {
     echo "install-deps: could not fetch Debian's kernel for the CAN VM test" >&2
 }
 
+# The aarch64 engine golden test links the policy file's checksum libraries
+# for arm64 (Debian multiarch; static, see tests/kernels/cross/CMakeLists.txt).
+arm64_packages=(libxxhash-dev:arm64 libssl-dev:arm64)
+
+SUDO=""
+[ "$(id -u)" -eq 0 ] || SUDO=sudo
+if ! dpkg --print-foreign-architectures | grep -qx arm64; then
+  $SUDO dpkg --add-architecture arm64
+fi
+
 missing=()
-for p in "${packages[@]}"; do
+for p in "${packages[@]}" "${arm64_packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
 done
 if [ ${#missing[@]} -eq 0 ]; then
-  echo "install-deps: all ${#packages[@]} packages present"
+  echo "install-deps: all $(( ${#packages[@]} + ${#arm64_packages[@]} )) packages present"
   fetch_vm_kernel
   exit 0
 fi
 echo "install-deps: installing ${missing[*]}"
-SUDO=""
-[ "$(id -u)" -eq 0 ] || SUDO=sudo
 $SUDO apt-get update -q
 DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -q --no-install-recommends "${missing[@]}"
 fetch_vm_kernel

@@ -2,7 +2,8 @@
 # The test command: installs what the tests need, then
 #   1. Release build (warnings as errors) and the whole ctest suite; then,
 #      alone so its timing is not disturbed, the CAN VM test (label vm);
-#   2. the kernel tests cross-built for aarch64 (NEON) under qemu-aarch64;
+#   2. the kernel tests and the engine's golden test on the tiny fixtures,
+#      cross-built for aarch64 (NEON), under qemu-aarch64;
 #      ASan + UBSan build and the whole suite again;
 #   3. ThreadSanitizer build of the threaded code (worker pool handoff, the
 #      demo's inference side beside its 1 kHz loop thread,
@@ -28,6 +29,10 @@ cmake -S tests/kernels/cross -B build/aarch64 -DCMAKE_TOOLCHAIN_FILE="$PWD/cmake
   -DCMAKE_BUILD_TYPE=Release -DI2A_WERROR=ON >/dev/null
 cmake --build build/aarch64 -j"$jobs" >/dev/null
 qemu-aarch64 -L /usr/aarch64-linux-gnu build/aarch64/kernels_test --gtest_brief=1
+echo "== aarch64 (NEON) engine golden test (the tiny fixtures, 1 and 2 threads), under qemu-aarch64"
+[ -x build/aarch64/engine_golden_test ] ||
+  { echo "engine_golden_test was not built: tools/install-deps.sh installs libxxhash-dev:arm64 libssl-dev:arm64"; exit 1; }
+I2A_ISA=neon qemu-aarch64 build/aarch64/engine_golden_test --gtest_filter='Fixtures/TinyFixture.*' --gtest_brief=1
 
 echo "== ASan + UBSan build and tests"
 bash tools/build.sh Sanitize -DI2A_BUILD_BENCH=OFF >/dev/null

@@ -37,3 +37,38 @@ target_include_directories(kernels_test PRIVATE ${I2A_ROOT})
 target_link_libraries(kernels_test PRIVATE i2a_kernels gtest gtest_main i2a_warnings)
 enable_testing()
 add_test(NAME kernels_test COMMAND kernels_test)
+
+# One golden test of the whole engine on aarch64 (NEON kernels, the worker
+# pool, the policy file reader): the project's tiny fixtures
+# (fixtures/tiny*, exported by the host's Python, which the test runs
+# through the shell), against the reference's intermediates and output.
+# The policy file's checksums need libxxhash and libcrypto for arm64
+# (Debian multiarch: libxxhash-dev:arm64 libssl-dev:arm64, which
+# tools/install-deps.sh installs); without them only kernels_test is built.
+find_package(PkgConfig REQUIRED)
+set(ENV{PKG_CONFIG_LIBDIR} /usr/lib/aarch64-linux-gnu/pkgconfig:/usr/share/pkgconfig)
+set(ENV{PKG_CONFIG_SYSROOT_DIR} /)
+pkg_check_modules(XXHASH IMPORTED_TARGET libxxhash)
+pkg_check_modules(CRYPTO IMPORTED_TARGET libcrypto)
+if(NOT XXHASH_FOUND OR NOT CRYPTO_FOUND)
+  message(STATUS "arm64 libxxhash / libcrypto not found: engine_golden_test not built "
+                 "(install libxxhash-dev:arm64 libssl-dev:arm64)")
+  return()
+endif()
+find_package(Threads REQUIRED)
+add_subdirectory(${I2A_ROOT}/model_format model_format)
+add_subdirectory(${I2A_ROOT}/runtime runtime)
+add_executable(engine_golden_test ${I2A_ROOT}/tests/runtime/engine_golden_test.cpp
+                                  ${I2A_ROOT}/tests/runtime/runtime_test_support.cpp)
+target_include_directories(engine_golden_test PRIVATE ${I2A_ROOT})
+target_compile_definitions(engine_golden_test PRIVATE
+  I2A_DEFAULT_SOURCE_DIR="${I2A_ROOT}"
+  I2A_DEFAULT_BUILD_DIR="${CMAKE_BINARY_DIR}"
+  I2A_DEFAULT_SHARED_DIR="")
+# Static: under qemu-user a dynamic binary takes its libc from the cross
+# sysroot (-L) but a library only Debian's arm64 multiarch packages have
+# from /lib/aarch64-linux-gnu, with that tree's libc; two glibc builds in
+# one process hang in the first pthread_create (seen here with a two-line
+# pthread program), which is where this test stalled before.
+target_link_libraries(engine_golden_test PRIVATE i2a_runtime i2a_model_format gtest gtest_main i2a_warnings -static)
+add_test(NAME engine_golden_test COMMAND engine_golden_test --gtest_filter=Fixtures/TinyFixture.*)
