@@ -89,11 +89,12 @@ Status ChunkPlanner::build(const motion::TrajectorySample& start, double start_o
   // The whole path (not only its waypoints) inside the joint range.
   JointVector lower, upper;
   path.position_range(0.0, path.length(), &lower, &upper);
-  const robot::JointLimits& range = robot::joint_limits(config_.model);
+  const robot::ArmModel& range = config_.model;
   for (int j = 0; j < kArmDof; ++j) {
     if (lower[j] < range.lower[j] || upper[j] > range.upper[j]) {
       return Status::error("chunk: joint " + std::to_string(j + 1) + " would leave its range [" +
-                           std::to_string(range.lower[j]) + ", " + std::to_string(range.upper[j]) + "] (path spans [" +
+                           std::to_string(range.lower[j]) + ", " + std::to_string(range.upper[j]) + "] on the " +
+                           range.name_cstr() + " (path spans [" +
                            std::to_string(lower[j]) + ", " + std::to_string(upper[j]) + "])");
     }
   }

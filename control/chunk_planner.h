@@ -57,7 +57,7 @@ class PathVerifier {
 };
 
 struct PlannerConfig {
-  robot::RobotModel model = robot::RobotModel::kPanda;
+  robot::ArmModel model = robot::panda_arm();
   int64_t lead_ticks = 20;             // switch this far after the status read
   double limit_scale = motion::PathTrajectory::kDefaultLimitScale;
   int64_t publish_timeout_ticks = 1000;  // how long to wait for a free mailbox slot

@@ -51,7 +51,7 @@ namespace i2a::control {
 enum class ControlMode : uint8_t { kHold = 0, kFollow = 1, kBrake = 2 };
 
 struct LoopConfig {
-  robot::RobotModel model = robot::RobotModel::kPanda;
+  robot::ArmModel model = robot::panda_arm();
   int64_t heartbeat_timeout_ticks = 300;  // no heartbeat this long while moving: brake
   int64_t rejoin_ticks = 150;             // after missed ticks, back on the trajectory within this
   double gripper_opening = robot::kMaxGripperOpening;  // m, the fingers' opening when the loop starts

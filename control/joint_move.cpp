@@ -25,13 +25,13 @@ std::string joint_text(const robot::JointVector& q) {
   return out + ")";
 }
 
-Status check_goal(robot::RobotModel model, const robot::JointVector& goal) {
-  const robot::JointLimits& range = robot::joint_limits(model);
+Status check_goal(const robot::ArmModel& model, const robot::JointVector& goal) {
+  const robot::ArmModel& range = model;
   for (int j = 0; j < robot::kArmDof; ++j) {
     if (!std::isfinite(goal[j])) return Status::error("goal: joint " + std::to_string(j + 1) + " is not finite");
     if (goal[j] < range.lower[j] || goal[j] > range.upper[j]) {
       return Status::error("goal: joint " + std::to_string(j + 1) + " = " + std::to_string(goal[j]) +
-                           " outside the " + robot::robot_model_name(model) + " range [" +
+                           " outside the " + model.name_cstr() + " range [" +
                            std::to_string(range.lower[j]) + ", " + std::to_string(range.upper[j]) + "]");
     }
   }
@@ -42,7 +42,7 @@ Status check_goal(robot::RobotModel model, const robot::JointVector& goal) {
 
 JointMoveReport run_joint_move(targets::RobotTarget& target, const JointMoveOptions& options) {
   JointMoveReport report;
-  const robot::RobotModel model = target.model();
+  const robot::ArmModel& model = target.model();
   targets::RobotState state;
   if (const targets::TargetError e = target.read_once(&state); e != targets::TargetError::kNone) {
     report.error = e;

@@ -243,7 +243,7 @@ Result<EpisodeResult> run_episode(Policy* policy, const EpisodeOptions& options,
   er.noise_seed = options.noise_seed;
   er.robot_model = static_cast<int32_t>(model);
   er.lead_ticks = options.lead_ticks;
-  const control::LoopConfig loop_config{model};
+  const control::LoopConfig loop_config{robot::franka_arm(model)};
   er.heartbeat_timeout_ticks = loop_config.heartbeat_timeout_ticks;
   er.rejoin_ticks = loop_config.rejoin_ticks;
   er.margin = options.margin;
@@ -258,7 +258,7 @@ Result<EpisodeResult> run_episode(Policy* policy, const EpisodeOptions& options,
   auto capture = std::make_unique<TickCapture>(*loop, &world, robot::kMaxGripperOpening, capacity);
   control::MonotonicPacer pacer(options.period_ns);
   targets::SimConfig sim_config;
-  sim_config.model = model;
+  sim_config.model = robot::franka_arm(model);
   sim_config.initial_q = robot::kReadyPose;
   LockstepPacer lockstep;
   sim_config.pacer = options.lockstep ? static_cast<targets::TickPacer*>(&lockstep) : &pacer;
@@ -286,7 +286,7 @@ Result<EpisodeResult> run_episode(Policy* policy, const EpisodeOptions& options,
   });
 
   RecordingVerifier verifier;
-  control::PlannerConfig planner_config{model};
+  control::PlannerConfig planner_config{robot::franka_arm(model)};
   planner_config.lead_ticks = options.lead_ticks;
   control::ChunkPlanner planner(*loop, planner_config, &verifier);
   world::RenderedView view = policy_view.make_view();

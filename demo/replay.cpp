@@ -176,7 +176,8 @@ Result<ReplayReport> replay_flight_log(const FlightLog& log, const std::string& 
 
   // 2. The planner and the loop in simulated time.
   if (log.ticks.empty()) return report;
-  control::LoopConfig loop_config{static_cast<robot::RobotModel>(e.robot_model)};
+  const robot::RobotModel franka = static_cast<robot::RobotModel>(e.robot_model);
+  control::LoopConfig loop_config{robot::franka_arm(franka)};
   loop_config.heartbeat_timeout_ticks = e.heartbeat_timeout_ticks;
   loop_config.rejoin_ticks = e.rejoin_ticks;
   loop_config.gripper_opening = e.initial_opening;
@@ -224,7 +225,7 @@ Result<ReplayReport> replay_flight_log(const FlightLog& log, const std::string& 
         continue;
       }
       safety::CheckOptions check_options;
-      check_options.model = loop_config.model;
+      check_options.model = franka;
       check_options.margin = e.margin;
       Result<safety::ChunkChecker> checker = safety::ChunkChecker::create(scene.value(), check_options);
       if (!checker.is_ok()) {

@@ -26,7 +26,7 @@ struct RegionBounds {
   JointVector d1, d2, d3, velocity, acceleration, jerk;
 };
 
-RegionBounds region_bounds(const JointPath& path, robot::RobotModel model, double s0, double s1, double scale) {
+RegionBounds region_bounds(const JointPath& path, const robot::ArmModel& model, double s0, double s1, double scale) {
   RegionBounds b;
   b.d1 = path.derivative_bound(s0, s1);
   b.d2 = path.second_derivative_bound(s0, s1);
@@ -60,7 +60,7 @@ Excess excess(const RegionBounds& b, double vs, double a, double jerk, int* join
 
 }  // namespace
 
-Status PathTrajectory::plan(const JointPath& path, robot::RobotModel model, double v0, double a0,
+Status PathTrajectory::plan(const JointPath& path, const robot::ArmModel& model, double v0, double a0,
                             double limit_scale, int max_windows) {
   const Status windowed = plan_windows(path, model, v0, a0, limit_scale, max_windows);
   if (windowed.is_ok() || max_windows == 1) return windowed;
@@ -68,10 +68,9 @@ Status PathTrajectory::plan(const JointPath& path, robot::RobotModel model, doub
   return single.is_ok() ? single : windowed;
 }
 
-Status PathTrajectory::plan_windows(const JointPath& path, robot::RobotModel model, double v0, double a0,
+Status PathTrajectory::plan_windows(const JointPath& path, const robot::ArmModel& model, double v0, double a0,
                                     double limit_scale, int max_windows) {
   path_ = path;
-  model_ = model;
   profile_ = JerkLimitedProfile();
   if (path.waypoint_count() == 0) return Status::error("trajectory: the path is empty");
   if (!(limit_scale > 0.0 && limit_scale <= 1.0)) {

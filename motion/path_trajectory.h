@@ -31,6 +31,7 @@
 #include "common/status.h"
 #include "motion/jerk_limited_profile.h"
 #include "motion/joint_path.h"
+#include "robot/arm_model.h"
 #include "robot/joint_types.h"
 
 namespace i2a::motion {
@@ -52,7 +53,7 @@ class PathTrajectory {
   // JerkLimitedProfile::kMaxWindows). When the per-window plan does not fit
   // (a fast start that must slow for a later window), the single-limit
   // plan is tried.
-  Status plan(const JointPath& path, robot::RobotModel model, double v0 = 0.0, double a0 = 0.0,
+  Status plan(const JointPath& path, const robot::ArmModel& model, double v0 = 0.0, double a0 = 0.0,
               double limit_scale = kDefaultLimitScale, int max_windows = 1);
 
   // Time t in seconds since the trajectory's start.
@@ -65,14 +66,12 @@ class PathTrajectory {
   const JointPath& path() const noexcept { return path_; }
   int windows_used() const noexcept { return profile_.window_count(); }
   const JerkLimitedProfile& profile() const noexcept { return profile_; }
-  robot::RobotModel model() const noexcept { return model_; }
 
  private:
-  Status plan_windows(const JointPath& path, robot::RobotModel model, double v0, double a0, double limit_scale,
+  Status plan_windows(const JointPath& path, const robot::ArmModel& model, double v0, double a0, double limit_scale,
                       int max_windows);
   JointPath path_;
   JerkLimitedProfile profile_;
-  robot::RobotModel model_ = robot::RobotModel::kPanda;
 };
 
 }  // namespace i2a::motion

@@ -7,7 +7,7 @@
 
 namespace i2a::motion {
 
-robot::JointVector limit_rate(robot::RobotModel model, const robot::JointVector& commanded,
+robot::JointVector limit_rate(const robot::ArmModel& model, const robot::JointVector& commanded,
                               const CommandHistory& last, double dt) noexcept {
   const DerivativeLimits& limits = derivative_limits(model);
   const VelocityBounds bounds = velocity_bounds(model, last.q);

@@ -20,7 +20,7 @@ struct CommandHistory {
 // Rate-limited joint position command. The caller refuses non-finite
 // commands before (a NaN here yields the last position).
 // `dt` is the time since the last command (longer after missed ticks).
-robot::JointVector limit_rate(robot::RobotModel model, const robot::JointVector& commanded,
+robot::JointVector limit_rate(const robot::ArmModel& model, const robot::JointVector& commanded,
                               const CommandHistory& last, double dt = kTickSeconds) noexcept;
 
 // What the controller assumes over `ticks` lost packets (libfranka:

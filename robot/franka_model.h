@@ -14,6 +14,7 @@
 
 #include <array>
 
+#include "robot/arm_model.h"
 #include "robot/joint_types.h"
 
 namespace i2a::robot {
@@ -54,6 +55,15 @@ const char* robot_model_name(RobotModel model);  // "panda", "fr3"
 
 // True when every q_j lies in [lower_j, upper_j] (and is finite).
 bool within_limits(RobotModel model, const JointVector& q);
+
+// The Panda / FR3 as the loop, the planner and the simulator see them
+// (robot/arm_model.h): the joint limits above, libfranka's velocity,
+// acceleration and jerk limits (see motion/joint_limits.h for the sources),
+// the DH kinematics and the hand's opening. Namespace-scope constants: no
+// guarded initialisation on the 1 kHz path.
+const ArmModel& franka_arm(RobotModel model) noexcept;
+inline const ArmModel& panda_arm() noexcept { return franka_arm(RobotModel::kPanda); }
+inline const ArmModel& fr3_arm() noexcept { return franka_arm(RobotModel::kFr3); }
 
 // Panda's "ready" pose (libfranka examples' q for move-to-start).
 inline constexpr JointVector kReadyPose = {0.0, -kPi / 4, 0.0, -3 * kPi / 4, 0.0, kPi / 2, kPi / 4};

@@ -278,7 +278,7 @@ namespace {
 // decreases). NaN when the path cannot be timed.
 double time_at(const motion::JointPath& path, robot::RobotModel model, double s, double v0, double a0) {
   motion::PathTrajectory trajectory;
-  if (!trajectory.plan(path, model, v0, a0).is_ok()) return std::nan("");
+  if (!trajectory.plan(path, robot::franka_arm(model), v0, a0).is_ok()) return std::nan("");
   double lo = 0.0, hi = trajectory.duration();
   for (int i = 0; i < 60; ++i) {
     const double mid = 0.5 * (lo + hi);

@@ -16,6 +16,7 @@ add_library(i2a_target_can STATIC
   can_arm.cpp
   simulated_motors.cpp
   can_arm_kinematics.cpp
+  can_arm_model.cpp
   can_robot_target.cpp
   arm_bus.cpp
 )

@@ -59,9 +59,13 @@ std::string model_names() {
 
 enum class Section { kTop, kArm, kBus, kJoint, kGripper };
 
+// Defaults of max_acceleration / max_jerk (arm_config.h).
+constexpr double kDefaultAccelerationPerVelocity = 2.0;  // 1/s: full speed in 0.5 s
+constexpr double kDefaultJerkPerAcceleration = 20.0;     // 1/s: full acceleration in 50 ms
+
 struct MotorSeen {
   bool model = false, send_id = false, recv_id = false, min = false, max = false;
-  bool max_velocity = false, max_torque = false;
+  bool max_velocity = false, max_torque = false, max_acceleration = false, max_jerk = false;
 };
 
 class Parser {
@@ -285,6 +289,14 @@ class Parser {
       seen->max_velocity = true;
       return number(key, v, &m->max_velocity);
     }
+    if (key == "max_acceleration") {
+      seen->max_acceleration = true;
+      return number(key, v, &m->max_acceleration);
+    }
+    if (key == "max_jerk") {
+      seen->max_jerk = true;
+      return number(key, v, &m->max_jerk);
+    }
     if (key == "max_torque") {
       seen->max_torque = true;
       return number(key, v, &m->max_torque);
@@ -321,7 +333,7 @@ class Parser {
     }
     return err(where() + "unknown key '" + key +
                "' (expected model, send_id, recv_id, direction, offset_rad, min_rad, max_rad, max_velocity, "
-               "max_torque, kp, kd, origin_xyz, origin_rpy, axis, sphere)");
+               "max_acceleration, max_jerk, max_torque, kp, kd, origin_xyz, origin_rpy, axis, sphere)");
   }
 
   Status gripper_key(const std::string& key, std::string_view v) {
@@ -367,6 +379,14 @@ class Parser {
     if (!seen.max_torque) m->max_torque = mm.t_max;
     if (!(m->max_velocity > 0.0 && m->max_velocity <= mm.v_max)) {
       return err_final(name + ": max_velocity must be in (0, " + std::to_string(mm.v_max) + "] for " + mm.name);
+    }
+    if (!seen.max_acceleration) m->max_acceleration = kDefaultAccelerationPerVelocity * m->max_velocity;
+    if (!(std::isfinite(m->max_acceleration) && m->max_acceleration > 0.0)) {
+      return err_final(name + ": max_acceleration must be a positive number of rad/s^2");
+    }
+    if (!seen.max_jerk) m->max_jerk = kDefaultJerkPerAcceleration * m->max_acceleration;
+    if (!(std::isfinite(m->max_jerk) && m->max_jerk > 0.0)) {
+      return err_final(name + ": max_jerk must be a positive number of rad/s^3");
     }
     if (!(m->max_torque > 0.0 && m->max_torque <= mm.t_max)) {
       return err_final(name + ": max_torque must be in (0, " + std::to_string(mm.t_max) + "] for " + mm.name);

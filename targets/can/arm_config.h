@@ -45,6 +45,12 @@ struct MotorConfig {
   double offset_rad = 0.0;
   double min_rad = 0.0, max_rad = 0.0;   // joint-side limits
   double max_velocity = 0.0;             // rad/s, joint side (default: the model's v_max)
+  // The planner's and the rate limiter's limits for this joint (the loop
+  // drives the arm with them, robot::ArmModel). Defaults, derived from
+  // max_velocity: full speed in 0.5 s (2 * max_velocity per s) and full
+  // acceleration in 50 ms (20 * max_acceleration per s).
+  double max_acceleration = 0.0;         // rad/s^2
+  double max_jerk = 0.0;                 // rad/s^3
   double max_torque = 0.0;               // N m (default: the model's t_max)
   double kp = 0.0, kd = 0.0;             // default MIT gains
 };

@@ -1,29 +1,16 @@
 #include "targets/can/can_arm_kinematics.h"
 
+#include "robot/arm_kinematics.h"
+#include "targets/can/can_arm_model.h"
+
 namespace i2a::can {
 
 Eigen::Isometry3d origin_transform(const std::array<double, 3>& xyz, const std::array<double, 3>& rpy) {
-  Eigen::Isometry3d t = Eigen::Isometry3d::Identity();
-  t.translation() = Eigen::Vector3d(xyz[0], xyz[1], xyz[2]);
-  t.linear() = (Eigen::AngleAxisd(rpy[2], Eigen::Vector3d::UnitZ()) * Eigen::AngleAxisd(rpy[1], Eigen::Vector3d::UnitY()) *
-                Eigen::AngleAxisd(rpy[0], Eigen::Vector3d::UnitX()))
-                   .toRotationMatrix();
-  return t;
+  return robot::urdf_origin(xyz, rpy);
 }
 
 robot::LinkFrames can_forward_kinematics(const ArmConfig& config, const robot::JointVector& q) {
-  robot::LinkFrames f;
-  f.link[0] = origin_transform(config.base_xyz, config.base_rpy);
-  for (size_t i = 0; i < static_cast<size_t>(robot::kArmDof); ++i) {
-    const JointConfig& j = config.joints[i];
-    Eigen::Isometry3d rotation = Eigen::Isometry3d::Identity();
-    rotation.linear() = Eigen::AngleAxisd(q[i], Eigen::Vector3d(j.axis[0], j.axis[1], j.axis[2])).toRotationMatrix();
-    f.link[i + 1] = f.link[i] * origin_transform(j.origin_xyz, j.origin_rpy) * rotation;
-  }
-  f.flange = f.link[robot::kArmDof];
-  f.hand = f.flange;
-  f.tcp = f.flange * origin_transform(config.gripper.tool_xyz, config.gripper.tool_rpy);
-  return f;
+  return robot::chain_forward_kinematics(serial_chain(config), q);
 }
 
 size_t posed_collision_spheres(const ArmConfig& config, const robot::LinkFrames& frames,

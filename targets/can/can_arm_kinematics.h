@@ -1,4 +1,5 @@
-// Kinematic model of a CAN arm from its config: a serial chain of URDF-like
+// Kinematic model of a CAN arm from its config (robot::SerialChain,
+// evaluated by robot/arm_kinematics.h; this is the config-side view): a serial chain of URDF-like
 // joints (each joint frame = previous link * Trans(origin_xyz) *
 // RPY(origin_rpy), then a rotation by q about `axis`), the base placed by
 // base_xyz/base_rpy and the tool centre point by the gripper's

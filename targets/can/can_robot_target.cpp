@@ -4,7 +4,8 @@
 #include <cmath>
 #include <ctime>
 
-#include "targets/can/can_arm_kinematics.h"
+#include "robot/arm_kinematics.h"
+#include "targets/can/can_arm_model.h"
 
 namespace i2a::can {
 
@@ -52,7 +53,10 @@ Result<std::unique_ptr<CanRobotTarget>> CanRobotTarget::create(const CanTargetCo
   }
   if (config.transport == nullptr) return Status::error(name + "no transport");
   if (config.max_missed_ticks < 1) return Status::error(name + "max_missed_ticks must be at least 1");
+  Result<robot::ArmModel> model = arm_model_from_config(config.arm);
+  if (!model.is_ok()) return model.status();
   std::unique_ptr<CanRobotTarget> t(new CanRobotTarget(config));
+  t->model_ = model.value();
   t->arm_ = std::make_unique<CanArm>(config.arm, config.transport);
   I2A_RETURN_IF_ERROR(t->arm_->enable(&t->bus_).with_context(name));
   for (int j = 0; j < kArmDof; ++j) t->q_d_[j] = t->bus_.motors[j].q;
@@ -86,7 +90,7 @@ void CanRobotTarget::fill_state(targets::RobotState* state) const noexcept {
   state->ddq_d = ddq_d_;
   state->time = time_;
   state->control_command_success_rate = static_cast<double>(received_count_) / static_cast<double>(received_.size());
-  const robot::LinkFrames frames = can_forward_kinematics(config_.arm, state->q);
+  const robot::LinkFrames frames = robot::arm_forward_kinematics(model_, state->q);
   const Eigen::Matrix4d m = frames.flange.matrix();
   for (int c = 0; c < 4; ++c) {
     for (int r = 0; r < 4; ++r) state->O_T_EE[4 * c + r] = m(r, c);

@@ -38,10 +38,6 @@ struct CanTargetConfig {
   targets::TickPacer* pacer = nullptr; // nullptr: one tick per handler call
   int max_missed_ticks = 20;           // consecutive: communication_constraints_violation
   double start_pose_tolerance = 2e-3;  // rad; the feedback is quantised (~0.4 mrad per step)
-  // What model() reports. RobotModel names only Franka arms; the loop uses it
-  // for its rate limiter's velocity/acceleration/jerk limits, so the Franka
-  // limits apply on top of this arm's own (docs/can.md).
-  robot::RobotModel reported_model = robot::RobotModel::kPanda;
 };
 
 class CanRobotTarget final : public targets::RobotTarget {
@@ -49,7 +45,9 @@ class CanRobotTarget final : public targets::RobotTarget {
   // Validates the config and enables the motors (reads the initial state).
   static Result<std::unique_ptr<CanRobotTarget>> create(const CanTargetConfig& config);
 
-  robot::RobotModel model() const noexcept override { return config_.reported_model; }
+  // The arm's own description (can_arm_model.h): its joint ranges, limits,
+  // chain and spheres from the config.
+  const robot::ArmModel& model() const noexcept override { return model_; }
   targets::TargetError read_once(targets::RobotState* state) noexcept override;
   targets::TargetError run(targets::TickHandler& handler) noexcept override;
   targets::TargetError recover() noexcept override;
@@ -72,6 +70,7 @@ class CanRobotTarget final : public targets::RobotTarget {
   double width_to_angle(double width) const noexcept;
 
   CanTargetConfig config_;
+  robot::ArmModel model_{};
   std::unique_ptr<CanArm> arm_;
   CanArmState bus_;
   robot::JointVector q_d_{}, dq_d_{}, ddq_d_{};

@@ -18,6 +18,7 @@
 #include <array>
 #include <cstdint>
 
+#include "robot/arm_model.h"
 #include "robot/joint_types.h"
 
 namespace i2a::targets {
@@ -93,7 +94,11 @@ struct GripperCommand {
 class RobotTarget {
  public:
   virtual ~RobotTarget() = default;
-  virtual robot::RobotModel model() const noexcept = 0;
+  // The arm's description (joint ranges, velocity / acceleration / jerk
+  // limits, kinematics, collision volumes, gripper opening): the loop, the
+  // planner and the collision check take everything they know about the
+  // robot from it. Fixed for the target's lifetime.
+  virtual const robot::ArmModel& model() const noexcept = 0;
   // The current state outside a motion (not real-time).
   virtual TargetError read_once(RobotState* state) noexcept = 0;
   // Runs one joint position motion: blocks, calling handler.on_tick once

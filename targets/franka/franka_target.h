@@ -27,6 +27,7 @@
 
 #include "common/status.h"
 #include "control/realtime_setup.h"
+#include "robot/franka_model.h"
 #include "targets/common/robot_target.h"
 
 namespace franka {
@@ -49,7 +50,7 @@ class FrankaTarget final : public RobotTarget {
   static Status connect(const FrankaConfig& config, std::unique_ptr<FrankaTarget>* out);
   ~FrankaTarget() override;
 
-  robot::RobotModel model() const noexcept override { return config_.model; }
+  const robot::ArmModel& model() const noexcept override { return robot::franka_arm(config_.model); }
   TargetError read_once(RobotState* state) noexcept override;
   TargetError run(TickHandler& handler) noexcept override;
   TargetError recover() noexcept override;

@@ -5,6 +5,7 @@
 #include "motion/joint_limits.h"
 #include "motion/rate_limit.h"
 #include "robot/franka_kinematics.h"
+#include "robot/arm_kinematics.h"
 #include "robot/franka_model.h"
 
 namespace i2a::targets {
@@ -33,7 +34,7 @@ void SimTarget::fill_state(RobotState* state) const noexcept {
   state->ddq_d = ddq_d_;
   state->time = time_;
   state->control_command_success_rate = static_cast<double>(received_count_) / static_cast<double>(received_.size());
-  const Eigen::Isometry3d pose = robot::tcp_pose(config_.model, q_);
+  const Eigen::Isometry3d pose = robot::arm_tcp_pose(config_.model, q_);
   const Eigen::Matrix4d& m = pose.matrix();
   for (int c = 0; c < 4; ++c) {
     for (int r = 0; r < 4; ++r) state->O_T_EE[4 * c + r] = m(r, c);
@@ -73,7 +74,7 @@ TargetError SimTarget::check_command(const JointVector& q_c, int elapsed, bool f
       }
     }
   }
-  const robot::JointLimits& position = robot::joint_limits(config_.model);
+  const robot::ArmModel& position = config_.model;
   for (int j = 0; j < kArmDof; ++j) {
     if (q_c[j] < position.lower[j]) {
       return fail(TargetError::kJointMotionGeneratorPositionLimitsViolation, j, q_c[j], position.lower[j]);
@@ -85,7 +86,7 @@ TargetError SimTarget::check_command(const JointVector& q_c, int elapsed, bool f
   (void)elapsed;  // missed ticks were carried on: the command is one tick after
   const double dt = motion::kTickSeconds;
   const motion::VelocityBounds velocity = motion::controller_velocity_bounds(config_.model, q_d_);
-  const motion::DerivativeLimits& limits = motion::controller_derivative_limits(config_.model);
+  const motion::DerivativeLimits limits = motion::controller_derivative_limits(config_.model);
   for (int j = 0; j < kArmDof; ++j) {
     const double v = (q_c[j] - q_d_[j]) / dt;
     const double a = (v - dq_d_[j]) / dt;

@@ -5,14 +5,15 @@
 // rules are the controller's: each command's velocity, acceleration and
 // jerk (backward differences over the elapsed ticks) must stay within the
 // robot's own limits (motion/joint_limits.h: controller_*), the position
-// within the model's joint limits (robot/franka_model.h), the first
+// within the model's joint range (robot/arm_model.h), the first
 // command of a motion must equal the measured q, missed ticks carry the
 // last command on with constant acceleration (libfranka: "FCI assumes a
 // constant acceleration model") and the next command is checked against
 // that, and max_missed_ticks consecutive missed ticks stop the motion. A violation
 // stops the motion, is reported with libfranka's error name, and leaves the
 // robot in the error state until recover() (as a reflex does). The state
-// is libfranka-like; O_T_EE is the TCP pose from robot/ forward kinematics.
+// is libfranka-like; O_T_EE is the TCP pose from the model's kinematics
+// (robot/arm_kinematics.h).
 //
 // Pacing: with a TickPacer (control/'s clock_nanosleep pacer) the sim runs
 // in real time and missed ticks are the pacer's; without one it runs as
@@ -31,7 +32,7 @@
 namespace i2a::targets {
 
 struct SimConfig {
-  robot::RobotModel model = robot::RobotModel::kPanda;
+  robot::ArmModel model = robot::panda_arm();  // or a CAN arm's (tests)
   robot::JointVector initial_q = robot::kReadyPose;
   TickPacer* pacer = nullptr;        // nullptr: one tick per handler call, no waiting
   int max_missed_ticks = 20;         // consecutive; this many is communication_constraints_violation
@@ -53,7 +54,7 @@ class SimTarget final : public RobotTarget {
  public:
   explicit SimTarget(const SimConfig& config);
 
-  robot::RobotModel model() const noexcept override { return config_.model; }
+  const robot::ArmModel& model() const noexcept override { return config_.model; }
   TargetError read_once(RobotState* state) noexcept override;
   TargetError run(TickHandler& handler) noexcept override;
   TargetError recover() noexcept override;

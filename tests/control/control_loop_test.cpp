@@ -39,7 +39,7 @@ JointVector offset(const JointVector& q, double d0, double d1 = 0, double d3 = 0
   return out;
 }
 
-void expect_inside(RobotModel model, const std::vector<JointVector>& commands) {
+void expect_inside(const robot::ArmModel& model, const std::vector<JointVector>& commands) {
   const auto check = motion::testing::check_ticks(model, commands);
   EXPECT_TRUE(check.inside()) << check.describe();
 }
@@ -51,8 +51,8 @@ double max_abs_diff(const JointVector& a, const JointVector& b) {
 }
 
 TEST(ControlLoop, KeyposeFromRestReachesTheGoalAndHolds) {
-  for (RobotModel model : {RobotModel::kPanda, RobotModel::kFr3}) {
-    SCOPED_TRACE(robot::robot_model_name(model));
+  for (const robot::ArmModel& model : {robot::panda_arm(), robot::fr3_arm()}) {
+    SCOPED_TRACE(model.name_cstr());
     targets::SimConfig sim_config;
     sim_config.model = model;
     targets::SimTarget sim(sim_config);
@@ -102,7 +102,7 @@ struct PolicyScript {
   }
 };
 
-void run_policy(RobotModel model, PolicyScript& policy, int64_t ticks, ScriptedLoop** out_driver, ControlLoop* loop,
+void run_policy(const robot::ArmModel& model, PolicyScript& policy, int64_t ticks, ScriptedLoop** out_driver, ControlLoop* loop,
                 targets::SimTarget* sim, targets::TargetError* error) {
   ChunkPlanner planner(*loop, PlannerConfig{model});
   SplitMix64 rng(policy.seed);
@@ -139,9 +139,9 @@ void run_policy(RobotModel model, PolicyScript& policy, int64_t ticks, ScriptedL
 }
 
 TEST(ControlLoop, TrajectoryChunksSwitchWithoutAStepEvenWhenStale) {
-  for (RobotModel model : {RobotModel::kPanda, RobotModel::kFr3}) {
+  for (const robot::ArmModel& model : {robot::panda_arm(), robot::fr3_arm()}) {
     for (uint64_t seed = 1; seed <= 3; ++seed) {
-      SCOPED_TRACE(std::string(robot::robot_model_name(model)) + " seed " + std::to_string(seed));
+      SCOPED_TRACE(std::string(model.name_cstr()) + " seed " + std::to_string(seed));
       targets::SimConfig sim_config;
       sim_config.model = model;
       sim_config.initial_q = PolicyScript::reference(0.0);
@@ -184,8 +184,8 @@ TEST(ControlLoop, MissedTicksMidMotionAreRiddenOutWithoutALimitViolation) {
       }
     }
   };
-  for (RobotModel model : {RobotModel::kPanda, RobotModel::kFr3}) {
-    SCOPED_TRACE(robot::robot_model_name(model));
+  for (const robot::ArmModel& model : {robot::panda_arm(), robot::fr3_arm()}) {
+    SCOPED_TRACE(model.name_cstr());
     GapPacer pacer;
     targets::SimConfig sim_config;
     sim_config.model = model;
@@ -219,8 +219,8 @@ TEST(ControlLoop, MissedTicksAnywhereInAKeyposeEndExactlyAtTheGoalAtRest) {
     int at = 0, length = 1, calls = 0;
     int wait_next_tick() noexcept override { return ++calls == at ? length : 1; }
   };
-  for (RobotModel model : {RobotModel::kPanda, RobotModel::kFr3}) {
-    SCOPED_TRACE(robot::robot_model_name(model));
+  for (const robot::ArmModel& model : {robot::panda_arm(), robot::fr3_arm()}) {
+    SCOPED_TRACE(model.name_cstr());
     const JointVector goal = offset(robot::kReadyPose, 0.4, -0.3, 0.5, 0.2);
     int runs = 0, gapped = 0, held_back = 0;
     for (int length : {3, 4, 7}) {
@@ -268,7 +268,7 @@ TEST(ControlLoop, MissedTicksAnywhereInAKeyposeEndExactlyAtTheGoalAtRest) {
     // command back (a correction the limits did not allow) and the way
     // back was planned again.
     EXPECT_GT(held_back, 10) << gapped << " gapped runs";
-    std::printf("%s: %d runs with a gap, %d of them held back by the guard\n", robot::robot_model_name(model), gapped,
+    std::printf("%s: %d runs with a gap, %d of them held back by the guard\n", model.name_cstr(), gapped,
                 held_back);
   }
 }
@@ -283,11 +283,11 @@ TEST(ControlLoop, ASlowFirstInferenceStartsFromRestWithoutAJump) {
   policy.first_delay = 900;  // from the observation at tick 0
   ScriptedLoop* driver = nullptr;
   targets::TargetError error;
-  run_policy(RobotModel::kPanda, policy, 3000, &driver, &loop, &sim, &error);
+  run_policy(robot::panda_arm(), policy, 3000, &driver, &loop, &sim, &error);
   std::unique_ptr<ScriptedLoop> owned(driver);
   ASSERT_EQ(error, targets::TargetError::kNone) << targets::target_error_name(error);
   EXPECT_GE(loop.counters().chunks_switched.load(), 15);
-  expect_inside(RobotModel::kPanda, driver->commands);
+  expect_inside(robot::panda_arm(), driver->commands);
   // Nothing moved before the first chunk's switch.
   for (int k = 0; k < 900; ++k) EXPECT_EQ(driver->commands[static_cast<size_t>(k)], sim_config.initial_q);
 }
@@ -403,7 +403,7 @@ TEST(ControlLoop, AStaleChunkOnAMovingArmDropsWhatWasPassed) {
   EXPECT_GE(stale.dropped_waypoints, 3);
   EXPECT_TRUE(stale.blended);
   EXPECT_EQ(loop.counters().chunks_switched.load(), 2);
-  expect_inside(RobotModel::kPanda, driver->commands);
+  expect_inside(robot::panda_arm(), driver->commands);
 }
 
 TEST(ControlLoop, AChunkTheMotionCannotBlendIntoStartsAfterAStop) {
@@ -418,7 +418,7 @@ TEST(ControlLoop, AChunkTheMotionCannotBlendIntoStartsAfterAStop) {
   EXPECT_TRUE(stale.stop_first);
   EXPECT_EQ(loop.counters().chunks_switched.load(), 2);
   EXPECT_EQ(loop.counters().chunks_mismatched.load(), 0);
-  expect_inside(RobotModel::kPanda, driver->commands);
+  expect_inside(robot::panda_arm(), driver->commands);
   // At rest at the switch, then on to the chunk's end.
   const size_t k = static_cast<size_t>(stale.switch_tick);
   EXPECT_LT(max_abs_diff(driver->commands[k], driver->commands[k - 1]), 1e-12);
@@ -472,8 +472,8 @@ TEST(ControlLoop, ChunksWhoseSwitchTicksGapsJumpOverAreAllTaken) {
 }
 
 TEST(ControlLoop, WatchdogBrakesInsideTheLimitsWhenHeartbeatsStop) {
-  for (RobotModel model : {RobotModel::kPanda, RobotModel::kFr3}) {
-    SCOPED_TRACE(robot::robot_model_name(model));
+  for (const robot::ArmModel& model : {robot::panda_arm(), robot::fr3_arm()}) {
+    SCOPED_TRACE(model.name_cstr());
     targets::SimConfig sim_config;
     sim_config.model = model;
     targets::SimTarget sim(sim_config);
@@ -521,7 +521,7 @@ TEST(ControlLoop, RequestedBrakeAndRestartFromRest) {
   EXPECT_NE(braking_error.find("braking"), std::string::npos) << braking_error;
   EXPECT_EQ(loop.counters().brakes.load(), 1);
   EXPECT_EQ(loop.counters().chunks_switched.load(), 2);
-  expect_inside(RobotModel::kPanda, driver.commands);
+  expect_inside(robot::panda_arm(), driver.commands);
   EXPECT_LT(max_abs_diff(driver.commands.back(), back), 1e-12);
 }
 
@@ -529,10 +529,10 @@ TEST(ControlLoop, ErrorReportWrittenAfterTheStop) {
   // The loop believes it drives a Panda; the robot is an FR3 (lower
   // acceleration limit): the simulator stops the motion with an error.
   targets::SimConfig sim_config;
-  sim_config.model = RobotModel::kFr3;
+  sim_config.model = robot::fr3_arm();
   targets::SimTarget sim(sim_config);
-  ControlLoop loop(LoopConfig{RobotModel::kPanda});
-  ChunkPlanner planner(loop, PlannerConfig{RobotModel::kPanda});
+  ControlLoop loop(LoopConfig{robot::panda_arm()});
+  ChunkPlanner planner(loop, PlannerConfig{robot::panda_arm()});
   const JointVector goal = offset(robot::kReadyPose, 1.2);
   ScriptedLoop driver(loop, [&](int64_t tick, const targets::RobotState& s) {
     loop.heartbeat();

@@ -89,7 +89,7 @@ double max_abs_diff(const JointVector& a, const JointVector& b) {
   return m;
 }
 
-JointVector goal_for(RobotModel) {
+JointVector goal_for(const robot::ArmModel&) {
   JointVector goal = robot::kReadyPose;
   goal[0] += 0.4;
   goal[1] -= 0.3;
@@ -108,7 +108,7 @@ struct RunResult {
 
 // One keypose motion: a gap of `gap` missed ticks at pacer call `gap_at`
 // (0: none), then the commands of `drops` (ticks) lost.
-RunResult run(RobotModel model, int gap_at, int gap, const std::set<int64_t>& drops) {
+RunResult run(const robot::ArmModel& model, int gap_at, int gap, const std::set<int64_t>& drops) {
   OneGapPacer pacer;
   pacer.at = gap_at;
   pacer.length = gap;
@@ -140,8 +140,8 @@ RunResult run(RobotModel model, int gap_at, int gap, const std::set<int64_t>& dr
 // loop rejoins the path from what the robot holds, every applied command
 // is inside the controller's limits and the motion ends at the goal at rest.
 TEST(DroppedCommands, SingleDropsAnywhereInAKeyposeAreRiddenOut) {
-  for (RobotModel model : {RobotModel::kPanda, RobotModel::kFr3}) {
-    SCOPED_TRACE(robot::robot_model_name(model));
+  for (const robot::ArmModel& model : {robot::panda_arm(), robot::fr3_arm()}) {
+    SCOPED_TRACE(model.name_cstr());
     int runs = 0, seen = 0;
     for (int64_t at = 30; at < 1400; at += 7) {
       SCOPED_TRACE("drop at tick " + std::to_string(at));
@@ -159,7 +159,7 @@ TEST(DroppedCommands, SingleDropsAnywhereInAKeyposeAreRiddenOut) {
     // A drop in a phase of constant acceleration is invisible: the robot
     // carries on exactly what the loop would have sent (up to rounding).
     EXPECT_GT(seen, 0);
-    std::printf("%s: %d runs, %d dropped commands seen in the state\n", robot::robot_model_name(model), runs, seen);
+    std::printf("%s: %d runs, %d dropped commands seen in the state\n", model.name_cstr(), runs, seen);
   }
 }
 
@@ -167,8 +167,8 @@ TEST(DroppedCommands, SingleDropsAnywhereInAKeyposeAreRiddenOut) {
 // path (the guard clamping commands at the acceleration limit) commands are
 // lost. The robot must never see a limit broken.
 TEST(DroppedCommands, DropsWhileRejoiningAfterAStallBreakNoLimit) {
-  for (RobotModel model : {RobotModel::kPanda, RobotModel::kFr3}) {
-    SCOPED_TRACE(robot::robot_model_name(model));
+  for (const robot::ArmModel& model : {robot::panda_arm(), robot::fr3_arm()}) {
+    SCOPED_TRACE(model.name_cstr());
     int runs = 0, gapped = 0, limited_runs = 0;
     for (int gap : {4, 7, 12}) {
       for (int at = 40; at < 1400; at += 11) {
@@ -186,7 +186,7 @@ TEST(DroppedCommands, DropsWhileRejoiningAfterAStallBreakNoLimit) {
     }
     EXPECT_GT(gapped, 80) << "drops seen inside the motion";
     EXPECT_GT(limited_runs, 10) << "the hard case (the guard active around the drops) must be covered";
-    std::printf("%s: %d runs, %d with drops seen, %d with the guard active\n", robot::robot_model_name(model), runs,
+    std::printf("%s: %d runs, %d with drops seen, %d with the guard active\n", model.name_cstr(), runs,
                 gapped, limited_runs);
   }
 }

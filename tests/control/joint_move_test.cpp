@@ -40,8 +40,8 @@ std::vector<JointVector> commanded(const JointMoveReport& r) {
 }
 
 TEST(JointMove, ReachesTheGoalOnTheSimulatorInsideTheLimits) {
-  for (robot::RobotModel model : {robot::RobotModel::kPanda, robot::RobotModel::kFr3}) {
-    SCOPED_TRACE(robot::robot_model_name(model));
+  for (const robot::ArmModel& model : {robot::panda_arm(), robot::fr3_arm()}) {
+    SCOPED_TRACE(model.name_cstr());
     MonotonicPacer pacer;
     targets::SimConfig sim_config;
     sim_config.model = model;

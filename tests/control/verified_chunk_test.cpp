@@ -157,7 +157,7 @@ TEST(VerifiedChunk, ABlendThatClipsABoxIsRejectedAndTheLoopStopsInsideTheLimits)
   EXPECT_EQ(loop.counters().brakes.load(), 1);
   EXPECT_EQ(loop.counters().chunks_switched.load(), 1);
   EXPECT_EQ(loop.counters().limit_interventions.load(), 0);
-  const auto check = motion::testing::check_ticks(robot::RobotModel::kPanda, r.driver->commands);
+  const auto check = motion::testing::check_ticks(robot::panda_arm(), r.driver->commands);
   EXPECT_TRUE(check.inside()) << check.describe();
   const auto& commands = r.driver->commands;
   EXPECT_EQ(commands[commands.size() - 200], commands.back());  // at rest
@@ -178,7 +178,7 @@ TEST(VerifiedChunk, TheSameBlendWithoutTheBoxIsAcceptedAndFollowed) {
   EXPECT_EQ(r.error, targets::TargetError::kNone) << targets::target_error_name(r.error);
   EXPECT_EQ(loop.counters().chunks_switched.load(), 2);
   EXPECT_EQ(loop.counters().brakes.load(), 0);
-  const auto check = motion::testing::check_ticks(robot::RobotModel::kPanda, r.driver->commands);
+  const auto check = motion::testing::check_ticks(robot::panda_arm(), r.driver->commands);
   EXPECT_TRUE(check.inside()) << check.describe();
   double err = 0.0;
   for (int j = 0; j < kArmDof; ++j) err = std::max(err, std::abs(r.driver->commands.back()[j] - r.second_waypoint[j]));
@@ -186,7 +186,7 @@ TEST(VerifiedChunk, TheSameBlendWithoutTheBoxIsAcceptedAndFollowed) {
 }
 
 TEST(VerifiedChunk, GripperCommandsReachTheCheckAsEventsWithTheOpeningBeforeTheSwitch) {
-  ControlLoop loop(LoopConfig{robot::RobotModel::kPanda, 300, 150, 0.08});
+  ControlLoop loop(LoopConfig{robot::panda_arm(), 300, 150, 0.08});
   SceneVerifier verifier;  // records only
   targets::SimTarget sim(targets::SimConfig{});
   ChunkPlanner planner(loop, PlannerConfig{}, &verifier);

@@ -16,10 +16,10 @@ using robot::JointVector;
 using robot::RobotModel;
 
 TEST(JointLimits, PandaMatchesLibfranka092) {
-  const DerivativeLimits& lim = derivative_limits(RobotModel::kPanda);
+  const DerivativeLimits& lim = derivative_limits(robot::panda_arm());
   const JointVector acc = {15, 7.5, 10, 12.5, 15, 20, 20};
   const JointVector jerk = {7500, 3750, 5000, 6250, 7500, 10000, 10000};
-  const VelocityBounds v = velocity_bounds(RobotModel::kPanda, robot::kReadyPose);
+  const VelocityBounds v = velocity_bounds(robot::panda_arm(), robot::kReadyPose);
   for (int j = 0; j < 7; ++j) {
     EXPECT_DOUBLE_EQ(lim.acceleration[j], acc[j] - 1e-3);
     EXPECT_DOUBLE_EQ(lim.jerk[j], jerk[j] - 1e-3);
@@ -30,7 +30,7 @@ TEST(JointLimits, PandaMatchesLibfranka092) {
 }
 
 TEST(JointLimits, Fr3VelocityDependsOnPosition) {
-  const DerivativeLimits& lim = derivative_limits(RobotModel::kFr3);
+  const DerivativeLimits& lim = derivative_limits(robot::fr3_arm());
   for (int j = 0; j < 7; ++j) {
     EXPECT_DOUBLE_EQ(lim.acceleration[j], 10 - 1e-3);
     EXPECT_DOUBLE_EQ(lim.jerk[j], 5000 - 1e-3);
@@ -39,21 +39,21 @@ TEST(JointLimits, Fr3VelocityDependsOnPosition) {
   JointVector q{};
   q[3] = -1.5;
   q[5] = 1.5;
-  VelocityBounds v = velocity_bounds(RobotModel::kFr3, q);
+  VelocityBounds v = velocity_bounds(robot::fr3_arm(), q);
   EXPECT_DOUBLE_EQ(v.upper[0], 2.62 - 1e-3);
   EXPECT_DOUBLE_EQ(v.lower[0], -2.62 + 1e-3);
   // Joint 4 approaching its upper stop -0.1458: sqrt(8 * 0.1) - 0.3.
   q[3] = -0.2458;
-  v = velocity_bounds(RobotModel::kFr3, q);
+  v = velocity_bounds(robot::fr3_arm(), q);
   EXPECT_NEAR(v.upper[3], std::sqrt(8.0 * 0.1) - 0.3 - 1e-3, 1e-12);
   EXPECT_DOUBLE_EQ(v.lower[3], -2.62 + 1e-3);
   // Joint 6 near its lower stop 0.54092: the lower bound shrinks.
   q[5] = 0.6;
-  v = velocity_bounds(RobotModel::kFr3, q);
+  v = velocity_bounds(robot::fr3_arm(), q);
   EXPECT_NEAR(v.lower[5], -(std::sqrt(11.0 * (0.6 - 0.54092)) - 0.35) + 1e-3, 1e-12);
   // Beyond a stop nothing may move towards it.
   q[3] = 0.0;
-  v = velocity_bounds(RobotModel::kFr3, q);
+  v = velocity_bounds(robot::fr3_arm(), q);
   EXPECT_LT(v.upper[3], 0.0);
   // The box limit takes the worst corner.
   JointVector lo{}, hi{};
@@ -61,7 +61,7 @@ TEST(JointLimits, Fr3VelocityDependsOnPosition) {
   hi[3] = -0.2458;
   lo[5] = 0.6;
   hi[5] = 2.0;
-  const JointVector box = velocity_limit_over(RobotModel::kFr3, lo, hi);
+  const JointVector box = velocity_limit_over(robot::fr3_arm(), lo, hi);
   EXPECT_NEAR(box[3], std::sqrt(8.0 * 0.1) - 0.3 - 1e-3, 1e-12);
   EXPECT_NEAR(box[5], std::sqrt(11.0 * (0.6 - 0.54092)) - 0.35 - 1e-3, 1e-12);
 }
@@ -73,12 +73,12 @@ TEST(RateLimit, PassesACommandInsideTheLimitsUnchanged) {
   last.ddq = {1, 0, 0, -1, 0, 0, 2};
   JointVector commanded;
   for (int j = 0; j < 7; ++j) commanded[j] = last.q[j] + (last.dq[j] + last.ddq[j] * 1e-3) * 1e-3;
-  const JointVector out = limit_rate(RobotModel::kPanda, commanded, last);
+  const JointVector out = limit_rate(robot::panda_arm(), commanded, last);
   for (int j = 0; j < 7; ++j) EXPECT_NEAR(out[j], commanded[j], 1e-15);
 }
 
 TEST(RateLimit, BringsAStepInsideTheLimits) {
-  for (RobotModel model : {RobotModel::kPanda, RobotModel::kFr3}) {
+  for (const robot::ArmModel& model : {robot::panda_arm(), robot::fr3_arm()}) {
     CommandHistory history;
     history.q = robot::kReadyPose;
     JointVector target = robot::kReadyPose;
@@ -105,7 +105,7 @@ TEST(RateLimit, ANonFiniteCommandKeepsTheLastPosition) {
   last.q = robot::kReadyPose;
   JointVector commanded = robot::kReadyPose;
   commanded[2] = NAN;
-  const JointVector out = limit_rate(RobotModel::kPanda, commanded, last);
+  const JointVector out = limit_rate(robot::panda_arm(), commanded, last);
   EXPECT_EQ(out[2], last.q[2]);
 }
 

@@ -51,7 +51,7 @@ std::vector<JointVector> ticks_of(const PathTrajectory& trajectory, int first_ti
   return out;
 }
 
-PathTrajectory plan_from_rest(RobotModel model, const JointVector& q0, const std::vector<JointVector>& waypoints,
+PathTrajectory plan_from_rest(const robot::ArmModel& model, const JointVector& q0, const std::vector<JointVector>& waypoints,
                               int max_windows = 1) {
   TrajectorySample rest;
   rest.q = q0;
@@ -66,9 +66,9 @@ PathTrajectory plan_from_rest(RobotModel model, const JointVector& q0, const std
 }
 
 TEST(PathTrajectory, RandomPathsStayInsideTheLimitsOfBothModels) {
-  for (RobotModel model : {RobotModel::kPanda, RobotModel::kFr3}) {
+  for (const robot::ArmModel& model : {robot::panda_arm(), robot::fr3_arm()}) {
     for (uint64_t seed = 1; seed <= 12; ++seed) {
-      SCOPED_TRACE(std::string(robot::robot_model_name(model)) + " seed " + std::to_string(seed));
+      SCOPED_TRACE(std::string(model.name_cstr()) + " seed " + std::to_string(seed));
       SplitMix64 rng(seed);
       const auto waypoints = random_waypoints(rng, home(), 1 + static_cast<int>(seed % 8), 0.25);
       const PathTrajectory trajectory = plan_from_rest(model, home(), waypoints);
@@ -93,7 +93,7 @@ TEST(PathTrajectory, RandomPathsStayInsideTheLimitsOfBothModels) {
 
 TEST(PathTrajectory, SampleDerivativesMatchFiniteDifferences) {
   SplitMix64 rng(5);
-  const PathTrajectory trajectory = plan_from_rest(RobotModel::kPanda, home(), random_waypoints(rng, home(), 5, 0.3));
+  const PathTrajectory trajectory = plan_from_rest(robot::panda_arm(), home(), random_waypoints(rng, home(), 5, 0.3));
   const double h = 1e-6;
   for (int k = 1; k < 100; ++k) {
     const double t = trajectory.duration() * k / 100.0;
@@ -107,9 +107,9 @@ TEST(PathTrajectory, SampleDerivativesMatchFiniteDifferences) {
 
 TEST(PathTrajectory, BlendFromAMovingStateHasNoStep) {
   int switched = 0, refused_related = 0, single_switched = 0, windowed = 0;
-  for (RobotModel model : {RobotModel::kPanda, RobotModel::kFr3}) {
+  for (const robot::ArmModel& model : {robot::panda_arm(), robot::fr3_arm()}) {
     for (uint64_t seed = 20; seed < 40; ++seed) {
-      SCOPED_TRACE(std::string(robot::robot_model_name(model)) + " seed " + std::to_string(seed));
+      SCOPED_TRACE(std::string(model.name_cstr()) + " seed " + std::to_string(seed));
       SplitMix64 rng(seed);
       const auto first_points = random_waypoints(rng, home(), 6, 0.3);
       // The running motion timed with one limit (as the scenario was made
@@ -173,9 +173,9 @@ TEST(PathTrajectory, BlendFromAMovingStateHasNoStep) {
 }
 
 TEST(PathTrajectory, BrakeFromAnyTickStaysInsideTheLimitsAndOnThePath) {
-  for (RobotModel model : {RobotModel::kPanda, RobotModel::kFr3}) {
+  for (const robot::ArmModel& model : {robot::panda_arm(), robot::fr3_arm()}) {
     for (uint64_t seed = 50; seed < 60; ++seed) {
-      SCOPED_TRACE(std::string(robot::robot_model_name(model)) + " seed " + std::to_string(seed));
+      SCOPED_TRACE(std::string(model.name_cstr()) + " seed " + std::to_string(seed));
       SplitMix64 rng(seed);
       const PathTrajectory planned = plan_from_rest(model, home(), random_waypoints(rng, home(), 4, 0.4));
       const int total = static_cast<int>(planned.duration() / kTickSeconds);
@@ -201,10 +201,10 @@ TEST(PathTrajectory, Fr3SlowsNearAPositionLimitAndRefusesToMoveAtIt) {
   JointVector q0 = home();
   JointVector near = q0;
   near[3] = -0.25;
-  const PathTrajectory trajectory = plan_from_rest(RobotModel::kFr3, q0, {near});
-  const auto check = testing::check_ticks(RobotModel::kFr3, ticks_of(trajectory));
+  const PathTrajectory trajectory = plan_from_rest(robot::fr3_arm(), q0, {near});
+  const auto check = testing::check_ticks(robot::fr3_arm(), ticks_of(trajectory));
   EXPECT_TRUE(check.inside()) << check.describe();
-  const PathTrajectory panda = plan_from_rest(RobotModel::kPanda, q0, {near});
+  const PathTrajectory panda = plan_from_rest(robot::panda_arm(), q0, {near});
   EXPECT_GT(trajectory.duration(), panda.duration());
 
   JointVector at_stop = q0;
@@ -214,21 +214,21 @@ TEST(PathTrajectory, Fr3SlowsNearAPositionLimitAndRefusesToMoveAtIt) {
   start.q = q0;
   ASSERT_TRUE(path.build(start, std::span<const JointVector>(&at_stop, 1)).is_ok());
   PathTrajectory refused;
-  const Status status = refused.plan(path, RobotModel::kFr3);
+  const Status status = refused.plan(path, robot::fr3_arm());
   EXPECT_NE(status.message().find("joint 4"), std::string::npos) << status.message();
 }
 
 TEST(PathTrajectory, RejectsAnEmptyPathAndBadStarts) {
   PathTrajectory trajectory;
-  EXPECT_NE(trajectory.plan(JointPath(), RobotModel::kPanda).message().find("empty"), std::string::npos);
+  EXPECT_NE(trajectory.plan(JointPath(), robot::panda_arm()).message().find("empty"), std::string::npos);
   JointPath path;
   const JointVector goal = {0.1, 0, 0, -1, 0, 1, 0};
   ASSERT_TRUE(path.build(PathStart{}, std::span<const JointVector>(&goal, 1)).is_ok());
-  EXPECT_FALSE(trajectory.plan(path, RobotModel::kPanda, -1.0).is_ok());
-  EXPECT_FALSE(trajectory.plan(path, RobotModel::kPanda, 0.0, NAN).is_ok());
-  EXPECT_FALSE(trajectory.plan(path, RobotModel::kPanda, 0.0, 0.0, 1.5).is_ok());
+  EXPECT_FALSE(trajectory.plan(path, robot::panda_arm(), -1.0).is_ok());
+  EXPECT_FALSE(trajectory.plan(path, robot::panda_arm(), 0.0, NAN).is_ok());
+  EXPECT_FALSE(trajectory.plan(path, robot::panda_arm(), 0.0, 0.0, 1.5).is_ok());
   // Far too fast for the path to stop in.
-  EXPECT_FALSE(trajectory.plan(path, RobotModel::kPanda, 50.0).is_ok());
+  EXPECT_FALSE(trajectory.plan(path, robot::panda_arm(), 50.0).is_ok());
 }
 
 // Per-window speed limits: a path that runs straight along joint 1 and
@@ -236,8 +236,8 @@ TEST(PathTrajectory, RejectsAnEmptyPathAndBadStarts) {
 // whole path (the former plan) it is slow everywhere. Both inside the
 // limits by the controller's finite differences.
 TEST(PathTrajectory, OneSharpTurnSlowsOnlyTheStretchAroundIt) {
-  for (RobotModel model : {RobotModel::kPanda, RobotModel::kFr3}) {
-    SCOPED_TRACE(robot::robot_model_name(model));
+  for (const robot::ArmModel& model : {robot::panda_arm(), robot::fr3_arm()}) {
+    SCOPED_TRACE(model.name_cstr());
     std::vector<JointVector> waypoints;
     JointVector q = home();
     for (int i = 0; i < 4; ++i) {
@@ -267,7 +267,7 @@ TEST(PathTrajectory, OneSharpTurnSlowsOnlyTheStretchAroundIt) {
       EXPECT_NEAR(t->at(t->duration()).q[0], waypoints.back()[0], 1e-12);
     }
     std::printf("%s: one sharp turn, 9 waypoints: %.3f s with per-window limits, %.3f s with one limit (ratio %.2f)\n",
-                robot::robot_model_name(model), windowed.duration(), single.duration(),
+                model.name_cstr(), windowed.duration(), single.duration(),
                 windowed.duration() / single.duration());
     EXPECT_LT(windowed.duration(), 0.6 * single.duration());
     // Fast on the straight stretches: joint 1 well above the single plan's top speed.
@@ -285,9 +285,9 @@ TEST(PathTrajectory, OneSharpTurnSlowsOnlyTheStretchAroundIt) {
 // than it allows (then the rest of the plan, which slows in time); count both.
 TEST(PathTrajectory, BrakeWithPerWindowLimitsStaysInsideTheLimits) {
   int quick = 0, kept_plan = 0;
-  for (RobotModel model : {RobotModel::kPanda, RobotModel::kFr3}) {
+  for (const robot::ArmModel& model : {robot::panda_arm(), robot::fr3_arm()}) {
     for (uint64_t seed = 70; seed < 82; ++seed) {
-      SCOPED_TRACE(std::string(robot::robot_model_name(model)) + " seed " + std::to_string(seed));
+      SCOPED_TRACE(std::string(model.name_cstr()) + " seed " + std::to_string(seed));
       SplitMix64 rng(seed);
       const PathTrajectory planned =
           plan_from_rest(model, home(), random_waypoints(rng, home(), 8, 0.3), JerkLimitedProfile::kMaxWindows);

@@ -29,7 +29,7 @@ struct TickCheck {
 
 // `ticks` starts with the arm at rest: the first sample is held for the
 // three ticks before it (as the controller saw the robot standing).
-inline TickCheck check_ticks(robot::RobotModel model, const std::vector<robot::JointVector>& ticks) {
+inline TickCheck check_ticks(const robot::ArmModel& model, const std::vector<robot::JointVector>& ticks) {
   TickCheck out;
   if (ticks.empty()) return out;
   std::vector<robot::JointVector> q(3, ticks.front());

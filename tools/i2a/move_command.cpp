@@ -160,7 +160,7 @@ int move_main(int argc, char** argv) {
   std::unique_ptr<targets::RobotTarget> target;
   if (target_name == "sim") {
     targets::SimConfig sim;
-    sim.model = model;
+    sim.model = robot::franka_arm(model);
     sim.initial_q = from.value_or(robot::kReadyPose);
     sim.pacer = &pacer;
     sim.gripper_initial_width = options.gripper_opening;

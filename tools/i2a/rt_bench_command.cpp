@@ -331,12 +331,12 @@ int rt_bench_main(int argc, char** argv) {
   // The loop.
   control::MonotonicPacer pacer;
   targets::SimConfig sim_config;
-  sim_config.model = options.model;
+  sim_config.model = robot::franka_arm(options.model);
   sim_config.initial_q = reference(options.model, 0.0);
   sim_config.pacer = &pacer;
   sim_config.max_missed_ticks = 1 << 30;  // counted below as what the FCI would not ride out
   targets::SimTarget sim(sim_config);
-  auto loop = std::make_unique<control::ControlLoop>(control::LoopConfig{options.model});
+  auto loop = std::make_unique<control::ControlLoop>(control::LoopConfig{robot::franka_arm(options.model)});
   std::atomic<bool> done{false};
   control::RtReport rt_report;
   Status rt_status;
@@ -384,7 +384,7 @@ int rt_bench_main(int argc, char** argv) {
     CPU_SET(inference_cpu, &set);
     pthread_setaffinity_np(pthread_self(), sizeof(set), &set);
   }
-  control::ChunkPlanner planner(*loop, control::PlannerConfig{options.model});
+  control::ChunkPlanner planner(*loop, control::PlannerConfig{robot::franka_arm(options.model)});
   // Observations keep flowing while an inference runs (a camera stream).
   std::atomic<bool> observing{true};
   std::thread observer([&] {

@@ -5,7 +5,10 @@
 
 #include <string>
 
+#include "robot/arm_kinematics.h"
 #include "targets/can/arm_config.h"
+#include "targets/can/can_arm_kinematics.h"
+#include "targets/can/can_arm_model.h"
 #include "tests/test_paths.h"
 
 namespace i2a::can {
@@ -52,6 +55,10 @@ TEST(CanArmConfig, OpenArmFixture) {
   EXPECT_EQ(c.joints[3].motor.direction, -1);
   EXPECT_EQ(c.joints[0].motor.max_velocity, 8.0);
   EXPECT_EQ(c.joints[2].motor.max_velocity, 10.0);  // DM4340's v_max by default
+  // Acceleration and jerk limits by default: full speed in 0.5 s, full acceleration in 50 ms.
+  EXPECT_EQ(c.joints[0].motor.max_acceleration, 16.0);
+  EXPECT_EQ(c.joints[0].motor.max_jerk, 320.0);
+  EXPECT_EQ(c.joints[2].motor.max_acceleration, 20.0);
   EXPECT_EQ(c.joints[2].sphere_count, 2u);
   EXPECT_DOUBLE_EQ(c.joints[1].axis[0], -1.0);
   ASSERT_TRUE(c.gripper.present);
@@ -66,6 +73,10 @@ TEST(CanArmConfig, MinimalAndDefaults) {
   EXPECT_FALSE(r->gripper.present);
   EXPECT_EQ(r->joints[0].motor.max_torque, 10.0);
   EXPECT_EQ(r->joints[0].motor.direction, 1);
+  auto explicit_limits = parse_arm_config(std::string(kMinimal) + "max_acceleration = 4.5\nmax_jerk = 90\n", "t.conf");
+  ASSERT_TRUE(explicit_limits.is_ok()) << explicit_limits.status().message();
+  EXPECT_EQ(explicit_limits->joints[0].motor.max_acceleration, 4.5);
+  EXPECT_EQ(explicit_limits->joints[0].motor.max_jerk, 90.0);
   // Comments, blank lines, CRLF and spaces are fine.
   std::string crlf;
   for (char ch : std::string(kMinimal)) {
@@ -73,6 +84,47 @@ TEST(CanArmConfig, MinimalAndDefaults) {
     else crlf += ch;
   }
   EXPECT_TRUE(parse_arm_config(crlf, "t.conf").is_ok()) << parse_arm_config(crlf, "t.conf").status().message();
+}
+
+// The robot::ArmModel the target hands the loop, the planner and the check.
+TEST(CanArmConfig, ArmModelFromTheConfig) {
+  auto r = read_arm_config(fixture());
+  ASSERT_TRUE(r.is_ok()) << r.status().message();
+  const ArmConfig& c = r.value();
+  auto m = arm_model_from_config(c);
+  ASSERT_TRUE(m.is_ok()) << m.status().message();
+  const robot::ArmModel& a = m.value();
+  EXPECT_STREQ(a.name_cstr(), "openarm-v10-right");
+  EXPECT_EQ(a.kinematics, robot::ArmKinematics::kSerialChain);
+  EXPECT_EQ(a.velocity_rule, robot::VelocityRule::kConstant);
+  for (size_t j = 0; j < 7; ++j) {
+    EXPECT_EQ(a.lower[j], c.joints[j].motor.min_rad);
+    EXPECT_EQ(a.upper[j], c.joints[j].motor.max_rad);
+    EXPECT_EQ(a.max_velocity[j], c.joints[j].motor.max_velocity);
+    EXPECT_EQ(a.max_acceleration[j], c.joints[j].motor.max_acceleration);
+    EXPECT_EQ(a.max_jerk[j], c.joints[j].motor.max_jerk);
+    EXPECT_EQ(a.chain.sphere_count[j], c.joints[j].sphere_count);
+  }
+  EXPECT_EQ(a.lower[3], 0.0);
+  EXPECT_EQ(a.upper[3], 2.4);
+  EXPECT_EQ(a.max_gripper_opening, 0.09);
+  EXPECT_EQ(a.chain.spheres[2][1].center[2], 0.15);
+  // Its kinematics are the config's.
+  robot::JointVector q{};
+  for (int j = 0; j < 7; ++j) q[j] = 0.5 * (a.lower[j] + a.upper[j]) + 0.1 * j;
+  EXPECT_TRUE(robot::arm_tcp_pose(a, q).matrix() == can_forward_kinematics(c, q).tcp.matrix());
+  // Named errors.
+  ArmConfig short_arm = c;
+  short_arm.joint_count = 6;
+  auto e = arm_model_from_config(short_arm);
+  ASSERT_FALSE(e.is_ok());
+  EXPECT_NE(e.status().message().find("CAN arm 'openarm-v10-right': the arm model has 7 joints, the config 6"),
+            std::string::npos) << e.status().message();
+  ArmConfig long_name = c;
+  long_name.name = std::string(60, 'n');
+  e = arm_model_from_config(long_name);
+  ASSERT_FALSE(e.is_ok());
+  EXPECT_NE(e.status().message().find("name longer than 47 characters"), std::string::npos) << e.status().message();
 }
 
 TEST(CanArmConfig, NamedErrors) {
@@ -99,6 +151,10 @@ TEST(CanArmConfig, NamedErrors) {
   expect_error(m + "sphere = 0 0 0 -1\n", "sphere: radius must be in (0, 1] m");
   expect_error(m + "max_velocity = 31\n", "max_velocity must be in (0, 30");
   expect_error(m + "max_torque = 0\n", "max_torque must be in (0, 10");
+  expect_error(m + "max_acceleration = 0\n", "[joint 1]: max_acceleration must be a positive number of rad/s^2");
+  expect_error(m + "max_acceleration = -3\n", "max_acceleration must be a positive number");
+  expect_error(m + "max_jerk = 0\n", "[joint 1]: max_jerk must be a positive number of rad/s^3");
+  expect_error(m + "max_jerk = inf\n", "max_jerk: expected a finite number, got 'inf'");
   expect_error(m + "offset_rad = 12\n", "outside the DM4310 range");
   expect_error(m + "[joint 2]\nmodel = DM9999\n", "line 11: [joint 2] model: unknown motor model 'DM9999' (expected one of DM3507");
   expect_error(m + "[joint 2]\nmodel = DM4310\n", "[joint 2]: missing key 'send_id'");

@@ -1,16 +1,20 @@
 // The project's 1 kHz loop (control/: ControlLoop + ChunkPlanner) driving the
-// CAN arm through the RobotTarget interface, unchanged: a keypose chunk from
-// rest is followed to its goal on the simulated OpenArm over the socketpair
-// bus, the gripper action of the chunk fires, and a bus fault mid-motion ends
-// the run with the safe stop.
+// CAN arm through the RobotTarget interface, unchanged, with the arm's own
+// description (RobotTarget::model(): OpenArm's joint ranges and limits from
+// its config): a keypose chunk from rest is followed to its goal on the
+// simulated OpenArm over the socketpair bus, the gripper action of the chunk
+// fires, a joint whose limits are lower than the Franka's is driven inside
+// them, and a bus fault mid-motion ends the run with the safe stop.
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <utility>
+#include <vector>
 
 #include "control/chunk_planner.h"
 #include "control/control_loop.h"
 #include "targets/can/can_robot_target.h"
+#include "tests/motion/tick_check.h"
 #include "tests/targets/can/sim_bus.h"
 
 namespace i2a::can {
@@ -22,7 +26,9 @@ using robot::JointVector;
 class KeyposeDriver final : public targets::TickHandler {
  public:
   KeyposeDriver(control::ControlLoop& loop, control::ChunkPlanner& planner, JointVector goal, int64_t ticks)
-      : loop_(loop), planner_(planner), goal_(goal), ticks_(ticks) {}
+      : loop_(loop), planner_(planner), goal_(goal), ticks_(ticks) {
+    commands_.reserve(static_cast<size_t>(ticks) + 16);  // no allocation while the loop runs
+  }
   targets::JointCommand on_tick(const targets::RobotState& state, int elapsed) noexcept override {
     tick_ += elapsed;
     loop_.heartbeat();
@@ -36,10 +42,12 @@ class KeyposeDriver final : public targets::TickHandler {
     last_ = state;
     targets::JointCommand c = loop_.on_tick(state, elapsed);
     if (tick_ >= ticks_) c.motion_finished = true;
+    if (commands_.size() < commands_.capacity()) commands_.push_back(c.q);
     return c;
   }
   Status submit_status_;
   targets::RobotState last_;
+  std::vector<JointVector> commands_;  // every command the loop returned, in order
 
  private:
   control::ControlLoop& loop_;
@@ -48,19 +56,6 @@ class KeyposeDriver final : public targets::TickHandler {
   int64_t ticks_, tick_ = 0;
   bool submitted_ = false;
 };
-
-// The planner checks paths against the Franka's joint ranges (the interface
-// has no per-target limits yet, docs/can.md): OpenArm's joint 4 runs in
-// [0, 2.4] rad, outside the Panda's [-3.07, -0.07], so these tests count it
-// the other way round (direction +1 on the motor whose config says -1: the
-// same motor angles, joint 4 in [-2.4, -0.1]).
-ArmConfig franka_compatible(ArmConfig c) {
-  MotorConfig& m = c.joints[3].motor;
-  m.direction = 1;
-  m.min_rad = -2.4;
-  m.max_rad = -0.1;
-  return c;
-}
 
 JointVector goal_from(const JointVector& q) {
   JointVector g = q;
@@ -72,18 +67,25 @@ JointVector goal_from(const JointVector& q) {
 }
 
 TEST(CanControlLoop, KeyposeReachedThroughTheRobotTarget) {
-  const ArmConfig c = franka_compatible(testing::openarm_config());
+  const ArmConfig c = testing::openarm_config();
   testing::SimBus bus(c);
   CanTargetConfig tc;
   tc.arm = c;
   tc.transport = bus.host();
   auto target = CanRobotTarget::create(tc);
   ASSERT_TRUE(target.is_ok()) << target.status().message();
+  // OpenArm's own joint 4 range, not the Panda's [-3.07, -0.07].
+  const robot::ArmModel& model = target.value()->model();
+  EXPECT_STREQ(model.name_cstr(), "openarm-v10-right");
+  EXPECT_EQ(model.lower[3], 0.0);
+  EXPECT_EQ(model.upper[3], 2.4);
+  EXPECT_EQ(model.max_velocity[0], 8.0);
   targets::RobotState s;
   ASSERT_EQ(target.value()->read_once(&s), targets::TargetError::kNone);
-  control::ControlLoop loop(control::LoopConfig{target.value()->model()});
-  control::ChunkPlanner planner(loop, control::PlannerConfig{target.value()->model()});
+  control::ControlLoop loop(control::LoopConfig{model});
+  control::ChunkPlanner planner(loop, control::PlannerConfig{model});
   const JointVector goal = goal_from(s.q);
+  ASSERT_GT(goal[3], 1.0);  // joint 4 where the Panda's range does not reach
   KeyposeDriver driver(loop, planner, goal, 4000);
   ASSERT_EQ(target.value()->run(driver), targets::TargetError::kNone) << target.value()->last_fault().message.data();
   ASSERT_TRUE(driver.submit_status_.is_ok()) << driver.submit_status_.message();
@@ -100,10 +102,80 @@ TEST(CanControlLoop, KeyposeReachedThroughTheRobotTarget) {
   loop.gripper_commands().pop();
   EXPECT_EQ(target.value()->gripper(g), targets::TargetError::kNone);
   EXPECT_NEAR(target.value()->gripper_width(), 0.02, 0.003);
+  const motion::testing::TickCheck check = motion::testing::check_ticks(model, driver.commands_);
+  EXPECT_TRUE(check.inside()) << check.describe();
+}
+
+// Joint 1 slower and gentler than any Franka joint: the loop and the planner
+// keep to the CAN arm's own limits (every command inside them, the target
+// refuses none); driven with the Panda's velocity, acceleration and jerk
+// limits instead (on the arm's own ranges, as the loop did before the arm
+// had a description of its own), the first command over joint 1's velocity
+// limit is refused by the target and never sent.
+ArmConfig slow_joint_1() {
+  ArmConfig c = testing::openarm_config();
+  MotorConfig& m = c.joints[0].motor;
+  m.max_velocity = 0.5;      // Panda joint 1: 2.175 rad/s
+  m.max_acceleration = 2.0;  // Panda: 15 rad/s^2
+  m.max_jerk = 100.0;        // Panda: 7500 rad/s^3
+  return c;
+}
+
+TEST(CanControlLoop, OwnLowerLimitsAreKeptAndTheFrankaOnesRefused) {
+  for (const bool own : {true, false}) {
+    SCOPED_TRACE(own ? "the CAN arm's own limits" : "the Panda's velocity, acceleration and jerk limits");
+    const ArmConfig c = slow_joint_1();
+    testing::SimBus bus(c);
+    CanTargetConfig tc;
+    tc.arm = c;
+    tc.transport = bus.host();
+    auto target = CanRobotTarget::create(tc);
+    ASSERT_TRUE(target.is_ok()) << target.status().message();
+    const robot::ArmModel& model = target.value()->model();
+    ASSERT_EQ(model.max_velocity[0], 0.5);
+    ASSERT_EQ(model.max_acceleration[0], 2.0);
+    ASSERT_EQ(model.max_jerk[0], 100.0);
+    targets::RobotState s;
+    ASSERT_EQ(target.value()->read_once(&s), targets::TargetError::kNone);
+    robot::ArmModel franka_speed = model;
+    franka_speed.max_velocity = robot::panda_arm().max_velocity;
+    franka_speed.max_acceleration = robot::panda_arm().max_acceleration;
+    franka_speed.max_jerk = robot::panda_arm().max_jerk;
+    franka_speed.lost_packet_ticks = robot::panda_arm().lost_packet_ticks;
+    const robot::ArmModel& driven = own ? model : franka_speed;
+    control::ControlLoop loop(control::LoopConfig{driven});
+    control::ChunkPlanner planner(loop, control::PlannerConfig{driven});
+    JointVector goal = s.q;
+    goal[0] += 0.6;  // inside both ranges
+    KeyposeDriver driver(loop, planner, goal, 5000);
+    const targets::TargetError e = target.value()->run(driver);
+    ASSERT_TRUE(driver.submit_status_.is_ok()) << driver.submit_status_.message();
+    if (own) {
+      ASSERT_EQ(e, targets::TargetError::kNone) << target.value()->last_fault().message.data();
+      EXPECT_NEAR(driver.last_.q_d[0], goal[0], 1e-9);
+      const motion::testing::TickCheck check = motion::testing::check_ticks(model, driver.commands_);
+      EXPECT_TRUE(check.inside()) << check.describe();
+      double fastest = 0.0;
+      for (size_t k = 1; k < driver.commands_.size(); ++k) {
+        fastest = std::max(fastest, std::fabs(driver.commands_[k][0] - driver.commands_[k - 1][0]) / 1e-3);
+      }
+      EXPECT_LE(fastest, 0.5);
+      EXPECT_GT(fastest, 0.3);  // the limit is used, not a much slower one
+    } else {
+      EXPECT_EQ(e, targets::TargetError::kJointMotionGeneratorVelocityLimitsViolation);
+      // The refused command is the last one the loop returned; the one before it is the last sent.
+      ASSERT_GE(driver.commands_.size(), 2u);
+      const size_t n = driver.commands_.size();
+      EXPECT_GT(std::fabs(driver.commands_[n - 1][0] - driver.commands_[n - 2][0]) / 1e-3, 0.5);
+      targets::RobotState after;
+      target.value()->read_once(&after);
+      EXPECT_EQ(after.q_d[0], driver.commands_[n - 2][0]);  // what the motors were last sent
+    }
+  }
 }
 
 TEST(CanControlLoop, BusFaultMidMotionStopsSafely) {
-  ArmConfig c = franka_compatible(testing::openarm_config());
+  ArmConfig c = testing::openarm_config();
   SimFault f;
   f.kind = SimFaultKind::kErrorState;
   f.motor = 2;

@@ -390,7 +390,7 @@ Status check_command_stream(robot::RobotModel model, const std::vector<ServerCom
     std::snprintf(buffer, sizeof(buffer), "%.9g", x);
     return std::string(buffer);
   };
-  const motion::DerivativeLimits& limits = motion::derivative_limits(model);
+  const motion::DerivativeLimits& limits = motion::derivative_limits(robot::franka_arm(model));
   for (int j = 0; j < kArmDof; ++j) {
     if (std::abs(commands[0].q_c[j] - start_q[j]) > 1e-12) {
       return Status::error(where(0, j) + std::to_string(commands[0].q_c[j]) + " is not the measured start " +
@@ -399,7 +399,7 @@ Status check_command_stream(robot::RobotModel model, const std::vector<ServerCom
   }
   for (size_t i = 0; i < commands.size(); ++i) {
     const ServerCommand& c = commands[i];
-    const motion::VelocityBounds bounds = motion::velocity_bounds(model, c.q_before);
+    const motion::VelocityBounds bounds = motion::velocity_bounds(robot::franka_arm(model), c.q_before);
     for (int j = 0; j < kArmDof; ++j) {
       if (!std::isfinite(c.q_c[j])) return Status::error(where(i, j) + "not finite");
       if (c.v[j] > bounds.upper[j] + kVelocityRounding || c.v[j] < bounds.lower[j] - kVelocityRounding) {

@@ -296,7 +296,7 @@ class AllocationProbe final : public targets::TickHandler {
 class ProbedTarget final : public targets::RobotTarget {
  public:
   ProbedTarget(targets::RobotTarget& inner, AllocationProbe*& probe) : inner_(inner), probe_(probe) {}
-  robot::RobotModel model() const noexcept override { return inner_.model(); }
+  const robot::ArmModel& model() const noexcept override { return inner_.model(); }
   targets::TargetError read_once(targets::RobotState* s) noexcept override { return inner_.read_once(s); }
   targets::TargetError run(targets::TickHandler& handler) noexcept override {
     probe_storage_ = std::make_unique<AllocationProbe>(handler);

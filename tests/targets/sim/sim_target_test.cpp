@@ -71,7 +71,7 @@ TEST(SimTarget, AcceptsAMotionInsideTheLimitsAndReportsTheState) {
 }
 
 TEST(SimTarget, VelocityOverTheLimitIsAVelocityLimitsViolation) {
-  for (RobotModel model : {RobotModel::kPanda, RobotModel::kFr3}) {
+  for (const robot::ArmModel& model : {robot::panda_arm(), robot::fr3_arm()}) {
     SimConfig config;
     config.model = model;
     SimTarget sim(config);
@@ -79,7 +79,7 @@ TEST(SimTarget, VelocityOverTheLimitIsAVelocityLimitsViolation) {
     // Joint 1 (2.175 / FR3 2.62 at q = 0): a = 8 rad/s^2 reached with jerk
     // 2000, held until the velocity passes the limit.
     FunctionHandler handler([&](int64_t tick, const RobotState&, int) { return jerk_motion(q0, 0, 2000, 4, tick, 2000); });
-    EXPECT_EQ(sim.run(handler), TargetError::kJointMotionGeneratorVelocityLimitsViolation) << robot::robot_model_name(model);
+    EXPECT_EQ(sim.run(handler), TargetError::kJointMotionGeneratorVelocityLimitsViolation) << model.name_cstr();
     EXPECT_EQ(sim.last_motion().joint, 0);
     EXPECT_GT(sim.last_motion().value, sim.last_motion().limit);
     EXPECT_STREQ(target_error_name(TargetError::kJointMotionGeneratorVelocityLimitsViolation),
