@@ -17,7 +17,7 @@ void project_kv(const OpContext& ctx, int64_t f, const MhaW& w, const float* val
 void cross_attention_layer(const OpContext& ctx, int64_t heads, int64_t f, const AttnLayerW& w,
                            const float* x, int64_t t_out, const float* value, int64_t s,
                            const float* mod, RotaryCodes q_codes, RotaryCodes k_codes,
-                           const float* kv_pre, float* y, const LayerScratch& sc) {
+                           const PackedHeadsKV* kv_pre, float* y, const LayerScratch& sc) {
   const float* q_in = x;
   if (w.adaln && mod != nullptr) {
     adaln_apply(x, t_out, f, mod, sc.qin);
@@ -26,12 +26,12 @@ void cross_attention_layer(const OpContext& ctx, int64_t heads, int64_t f, const
   linear(ctx, w.mha.q, q_in, f, t_out, sc.q, f);
   scale_rows(sc.q, t_out, f, f, query_scaling(f / heads));
   if (q_codes.cos != nullptr) rotary(ctx, sc.q, t_out, f, f, q_codes.cos, q_codes.sin);
-  const float* kv = kv_pre;
-  if (kv == nullptr) {
+  if (kv_pre != nullptr) {
+    attention(ctx, heads, t_out, s, f, sc.q, f, nullptr, 0, nullptr, 0, sc.o, sc.attn, kv_pre);
+  } else {
     project_kv(ctx, f, w.mha, value, s, k_codes, sc.kv);
-    kv = sc.kv;
+    attention(ctx, heads, t_out, s, f, sc.q, f, sc.kv, 2 * f, sc.kv + f, 2 * f, sc.o, sc.attn);
   }
-  attention(ctx, heads, t_out, s, f, sc.q, f, kv, 2 * f, kv + f, 2 * f, sc.o, sc.attn);
   linear(ctx, w.mha.out, sc.o, f, t_out, sc.a, f);
   add(x, sc.a, t_out * f, sc.a);
   layernorm(ctx, w.norm, sc.a, t_out, f, y);

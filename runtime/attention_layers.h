@@ -6,7 +6,7 @@
 //   first `t_out` query rows are computed (rows of the last layer that nobody
 //   reads are skipped; each row's arithmetic is unchanged). Keys/values come
 //   from `value` (S rows) or, when `kv_pre` is given, from a hoisted
-//   projection [k (rotary applied) | v] with row stride 2F.
+//   projection [k (rotary applied) | v] packed per head (pack_heads_kv).
 // ffw_layer = FeedforwardLayer: x' = AdaLN(x) or x; LayerNorm(x' + L2(ReLU(L1(x')))).
 // parallel_layer = ParallelAttentionLayer (language, post-norm, no rotary):
 //   seq1 = LN12(seq1 + MHA(seq1 + sem_pos, key = value = seq2)); with FFN,
@@ -38,7 +38,7 @@ struct RotaryCodes {
 void cross_attention_layer(const OpContext& ctx, int64_t heads, int64_t f, const AttnLayerW& w,
                            const float* x, int64_t t_out, const float* value, int64_t s,
                            const float* mod, RotaryCodes q_codes, RotaryCodes k_codes,
-                           const float* kv_pre, float* y, const LayerScratch& scratch);
+                           const PackedHeadsKV* kv_pre, float* y, const LayerScratch& scratch);
 
 void ffw_layer(const OpContext& ctx, int64_t f, const FfwLayerW& w, const float* x, int64_t rows,
                const float* mod, float* y, const LayerScratch& scratch);

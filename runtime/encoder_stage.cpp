@@ -149,9 +149,17 @@ void prepare_head_inputs(EngineCore& core, int64_t B, int64_t L) {
       project_kv(ctx, F, w.traj_lang[l].mha, buf.instr + b * d.tok * F, d.tok, RotaryCodes{},
                  buf.lang_kv + (static_cast<int64_t>(l) * d.B + b) * d.tok * 2 * F);
     const RotaryCodes k_codes{buf.ctx_cos + b * d.N * F, buf.ctx_sin + b * d.N * F};
-    for (size_t l = 0; l < w.cross_attn.attn.size(); ++l)
-      project_kv(ctx, F, w.cross_attn.attn[l].mha, buf.ctx_feats + b * d.N * F, d.N, k_codes,
-                 buf.cross_kv + (static_cast<int64_t>(l) * d.B + b) * d.N * 2 * F);
+    // The head's cross-attention reads these keys and values in every
+    // denoising step: pack them per head once here (the same floats
+    // attention() would pack per call).
+    const PackedHeadsKV layout = packed_heads_kv_layout(*ctx.k, d.heads, d.N, F);
+    for (size_t l = 0; l < w.cross_attn.attn.size(); ++l) {
+      float* kv = buf.cross_kv + (static_cast<int64_t>(l) * d.B + b) * d.N * 2 * F;
+      project_kv(ctx, F, w.cross_attn.attn[l].mha, buf.ctx_feats + b * d.N * F, d.N, k_codes, kv);
+      pack_heads_kv(ctx, d.heads, d.N, F, kv, 2 * F, kv + F, 2 * F,
+                    buf.cross_kv_packed + (static_cast<int64_t>(l) * d.B + b) * d.heads *
+                                              (layout.k_floats + layout.v_floats));
+    }
     // Rotary codes of the self-attention tokens: rows L.. are the sampled
     // context points (fixed for the whole inference).
     float* sc = buf.sa_cos + b * d.S * F;

@@ -77,7 +77,8 @@ struct Buffers {
   float* sa_cos = nullptr;     // B x S x F (rows 0..L-1 rewritten every step)
   float* sa_sin = nullptr;
   float* lang_kv = nullptr;    // lang layers x B x tok x 2F
-  float* cross_kv = nullptr;   // cross layers x B x N x 2F
+  float* cross_kv = nullptr;   // cross layers x B x N x 2F (encoder phase: packed into the next)
+  float* cross_kv_packed = nullptr;  // cross layers x B x heads x packed k | v (pack_heads_kv)
   float* grip_time = nullptr;  // B x F
   float* tpos = nullptr;       // L x F
   float* attn_kt[2] = {};

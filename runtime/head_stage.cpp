@@ -97,12 +97,14 @@ void run_head(EngineCore& core, int64_t b, int64_t L, int64_t t) {
   rotary3d(pos, 3, L, F, sa_cos, sa_sin);
   const RotaryCodes traj_codes{sa_cos, sa_sin};
 
-  // 5. Cross-attention to all context tokens (K/V hoisted).
+  // 5. Cross-attention to all context tokens (K/V hoisted and packed per head).
+  PackedHeadsKV cross_kv = packed_heads_kv_layout(*ctx.k, d.heads, d.N, F);
   for (size_t i = 0; i < w.cross_attn.attn.size(); ++i) {
+    cross_kv.data = buf.cross_kv_packed +
+                    (static_cast<int64_t>(i) * d.B + b) * d.heads * (cross_kv.k_floats + cross_kv.v_floats);
     linear(ctx, w.cross_attn.attn[i].modulation, buf.silu_t, F, 1, buf.mod, 2 * F);
     cross_attention_layer(ctx, d.heads, F, w.cross_attn.attn[i], buf.traj, L, nullptr, d.N, buf.mod, traj_codes,
-                          RotaryCodes{}, buf.cross_kv + (static_cast<int64_t>(i) * d.B + b) * d.N * 2 * F,
-                          buf.traj, sc);
+                          RotaryCodes{}, &cross_kv, buf.traj, sc);
     linear(ctx, w.cross_attn.ffw[i].modulation, buf.silu_t, F, 1, buf.mod, 2 * F);
     ffw_layer(ctx, F, w.cross_attn.ffw[i], buf.traj, L, buf.mod, buf.traj, sc);
   }

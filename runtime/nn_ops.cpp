@@ -180,9 +180,26 @@ void avgpool(const OpContext& ctx, const float* x, int64_t channels, int64_t hei
   });
 }
 
+PackedHeadsKV packed_heads_kv_layout(const kernels::KernelTable& k, int64_t heads, int64_t s, int64_t f) {
+  const int64_t hd = f / heads;
+  return {nullptr, kernels::packed_b_floats(hd, s, k.gemm_packed.nr),
+          kernels::packed_b_floats(s, hd, k.gemm_packed_narrow.nr)};
+}
+
+void pack_heads_kv(const OpContext& ctx, int64_t heads, int64_t s, int64_t f, const float* k, int64_t ldk,
+                   const float* v, int64_t ldv, float* dst) {
+  const int64_t hd = f / heads;
+  const PackedHeadsKV layout = packed_heads_kv_layout(*ctx.k, heads, s, f);
+  for (int64_t h = 0; h < heads; ++h) {
+    float* kp = dst + h * (layout.k_floats + layout.v_floats);
+    kernels::pack_b_from_rows(k + h * hd, ldk, s, hd, ctx.k->gemm_packed.nr, kp);
+    kernels::pack_b_from_cols(v + h * hd, ldv, s, hd, ctx.k->gemm_packed_narrow.nr, kp + layout.k_floats);
+  }
+}
+
 void attention(const OpContext& ctx, int64_t heads, int64_t t, int64_t s, int64_t f, const float* q,
                int64_t ldq, const float* k, int64_t ldk, const float* v, int64_t ldv, float* out,
-               const AttentionScratch& scratch) {
+               const AttentionScratch& scratch, const PackedHeadsKV* packed) {
   // Per head: scores = q_h k_h^T (fma_k256 over the head dim), softmax rows,
   // out_h = P v_h (fma_k256 over the keys), both packed GEMMs with the
   // head's keys / values packed once per call; the same per-element
@@ -191,11 +208,18 @@ void attention(const OpContext& ctx, int64_t heads, int64_t t, int64_t s, int64_
   const kernels::PackedGemm& wide = ctx.k->gemm_packed;
   const kernels::PackedGemm& narrow = ctx.k->gemm_packed_narrow;
   auto one_head = [&](int64_t h, int slot) {
-    float* kp = scratch.kt[slot];
-    float* vp = scratch.vpad[slot];
+    const float* kp = nullptr;
+    const float* vp = nullptr;
     float* sc = scratch.scores[slot];
-    kernels::pack_b_from_rows(k + h * hd, ldk, s, hd, wide.nr, kp);
-    kernels::pack_b_from_cols(v + h * hd, ldv, s, hd, narrow.nr, vp);
+    if (packed != nullptr) {
+      kp = packed->data + h * (packed->k_floats + packed->v_floats);
+      vp = kp + packed->k_floats;
+    } else {
+      kernels::pack_b_from_rows(k + h * hd, ldk, s, hd, wide.nr, scratch.kt[slot]);
+      kernels::pack_b_from_cols(v + h * hd, ldv, s, hd, narrow.nr, scratch.vpad[slot]);
+      kp = scratch.kt[slot];
+      vp = scratch.vpad[slot];
+    }
     kernels::PackedGemmArgs g;
     g.M = t;
     g.N = s;

@@ -69,11 +69,26 @@ int64_t conv_scratch_floats(const kernels::KernelTable& k);
 void avgpool(const OpContext& ctx, const float* x, int64_t channels, int64_t height, int64_t width,
              int64_t s, float* y);
 
+// Keys and values of one attention packed per head once (the head's
+// hoisted cross-attention context, read by every denoising step): head h's
+// keys at data + h * (k_floats + v_floats), its values k_floats later, in
+// the layouts attention() packs them into itself.
+struct PackedHeadsKV {
+  const float* data = nullptr;
+  int64_t k_floats = 0, v_floats = 0;  // per head
+};
+PackedHeadsKV packed_heads_kv_layout(const kernels::KernelTable& k, int64_t heads, int64_t s, int64_t f);
+// Packs k (s rows, stride ldk) and v (stride ldv) into dst
+// (heads * (k_floats + v_floats) floats of packed_heads_kv_layout).
+void pack_heads_kv(const OpContext& ctx, int64_t heads, int64_t s, int64_t f, const float* k, int64_t ldk,
+                   const float* v, int64_t ldv, float* dst);
+
 // out (T x F, ld F) = concat_h softmax(q_h k_h^T) v_h for `heads` heads;
-// q already scaled and rotated; k rows with stride ldk, v with stride ldv.
+// q already scaled and rotated; k rows with stride ldk, v with stride ldv,
+// or, when `packed` is given, its per-head panels (k and v are then unused).
 void attention(const OpContext& ctx, int64_t heads, int64_t t, int64_t s, int64_t f, const float* q,
                int64_t ldq, const float* k, int64_t ldk, const float* v, int64_t ldv, float* out,
-               const AttentionScratch& scratch);
+               const AttentionScratch& scratch, const PackedHeadsKV* packed = nullptr);
 
 // In-place rotary on rows x f (row stride ld) with per-row cos/sin (stride f).
 void rotary(const OpContext& ctx, float* x, int64_t rows, int64_t f, int64_t ld, const float* cos,

@@ -162,7 +162,11 @@ Status Engine::prepare(const EngineOptions& options) {
   req(&b.sa_cos, "token_cos", B * S * F, 1, 2);
   req(&b.sa_sin, "token_sin", B * S * F, 1, 2);
   req(&b.lang_kv, "lang_kv", static_cast<int64_t>(core.w.traj_lang.size()) * B * d.tok * 2 * F, 1, 2);
-  req(&b.cross_kv, "cross_kv", static_cast<int64_t>(core.w.cross_attn.attn.size()) * B * N * 2 * F, 1, 2);
+  const int64_t cross_layers = static_cast<int64_t>(core.w.cross_attn.attn.size());
+  req(&b.cross_kv, "cross_kv", cross_layers * B * N * 2 * F, 1, 1);
+  const PackedHeadsKV cross_packed = packed_heads_kv_layout(*core.kernels, d.heads, N, F);
+  req(&b.cross_kv_packed, "cross_kv_packed", cross_layers * B * d.heads * (cross_packed.k_floats + cross_packed.v_floats),
+      1, 2);
   req(&b.grip_time, "gripper_time", B * F, 1, 2);
   req(&b.tpos, "traj_pos", L * F, 1, 2);
   const int64_t max_k = std::max({N, S, d.tok});
