@@ -8,6 +8,13 @@
 // The motors' socket has kernel filters for the configured send ids, so it
 // sees only its own commands. Prints one line when ready ("sim-motors: ready")
 // and a summary at the end.
+// Environment: I2A_SIM_CPU=N pins the process to CPU N (the test VM puts the
+// motors and the control loop on different vCPUs); I2A_SIM_REPORT=1 prints
+// the motors' own reply time per wake-up (I2A-VM-BENCH line, stderr) at the end;
+// I2A_SIM_REPLY_EACH=1 sends every reply on its own instead of one batch per
+// wake-up (to measure what the batch buys).
+#include <sched.h>
+
 #include <csignal>
 #include <cstdio>
 #include <cstdlib>
@@ -73,8 +80,20 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "i2a-can-sim-motors: %s\n", transport.status().message().c_str());
     return 1;
   }
+  if (const char* cpu = std::getenv("I2A_SIM_CPU")) {
+    cpu_set_t set;
+    CPU_ZERO(&set);
+    CPU_SET(std::atoi(cpu), &set);
+    if (sched_setaffinity(0, sizeof(set), &set) != 0) {
+      std::fprintf(stderr, "i2a-can-sim-motors: I2A_SIM_CPU=%s: cannot pin to that CPU\n", cpu);
+      return 1;
+    }
+  }
   i2a::can::SimulatedMotors sim(config.value(), transport.value().get());
   sim.set_fault(fault);
+  sim.set_real_time(true);  // a process on a bus: the motors move in real time between frames
+  const char* reply_each = std::getenv("I2A_SIM_REPLY_EACH");
+  sim.set_batch_replies(reply_each == nullptr || std::strcmp(reply_each, "1") != 0);
   std::signal(SIGTERM, on_signal);
   std::signal(SIGINT, on_signal);
   std::printf("sim-motors: ready, %zu motors on %s, fault %s\n", motors, options.interface.c_str(),
@@ -86,6 +105,13 @@ int main(int argc, char** argv) {
       std::fprintf(stderr, "i2a-can-sim-motors: %s\n", transport.value()->last_error());
       return 1;
     }
+  }
+  const char* report = std::getenv("I2A_SIM_REPORT");
+  if (report != nullptr && std::strcmp(report, "1") == 0 && sim.batches() > 0) {
+    std::fprintf(stderr, "I2A-VM-BENCH sim motors reply per wake-up: %lld wake-ups, mean %.1f us, max %.1f us\n",
+                 static_cast<long long>(sim.batches()),
+                 static_cast<double>(sim.batch_busy_ns()) / static_cast<double>(sim.batches()) / 1e3,
+                 static_cast<double>(sim.max_batch_busy_ns()) / 1e3);
   }
   for (size_t i = 0; i < sim.motor_count(); ++i) {
     std::printf("sim-motors: motor %zu: %u frames, %u MIT commands, enabled %d\n", i, sim.motor(i).frames,

@@ -3,6 +3,7 @@
 #include <linux/can/error.h>
 
 #include <algorithm>
+#include <cmath>
 #include <cstring>
 
 namespace i2a::can {
@@ -11,6 +12,8 @@ namespace {
 constexpr double kInertia = 0.02;   // kg m^2, output side
 constexpr double kFriction = 0.05;  // N m s / rad
 constexpr int kSubsteps = 4;
+constexpr double kMaxRealTimeStep = 0.05;  // s: a longer silence is a stalled host, not motion
+constexpr double kMaxRealTimeSubstep = 0.0025;  // s
 
 struct FaultName {
   SimFaultKind kind;
@@ -74,8 +77,20 @@ bool SimulatedMotors::fault_active(size_t i) const {
 void SimulatedMotors::step(size_t i, const MitCommand& c) {
   SimMotor& m = motors_[i];
   const MotorModel& model = *specs_[i].model;
-  const double h = dt_ / kSubsteps;
-  for (int s = 0; s < kSubsteps; ++s) {
+  double dt = dt_;
+  int substeps = kSubsteps;
+  if (real_time_) {
+    const int64_t now = monotonic_ns();
+    const int64_t since = last_command_ns_[i] != 0 ? now - last_command_ns_[i] : 0;
+    last_command_ns_[i] = now;
+    dt = std::clamp(static_cast<double>(since) * 1e-9, 0.0, kMaxRealTimeStep);
+    // Steps of at most 2.5 ms keep the semi-implicit integration stable for
+    // every gain the models allow (kp 500, kd 5 on 0.02 kg m^2) and cheap
+    // under emulation, where a late host sends its commands tens of ms apart.
+    substeps = std::max(kSubsteps, static_cast<int>(std::ceil(dt / kMaxRealTimeSubstep)));
+  }
+  const double h = dt / substeps;
+  for (int s = 0; s < substeps; ++s) {
     double tau = 0.0;
     if (m.enabled) {
       tau = std::clamp(c.kp * (c.q - m.q) + c.kd * (c.dq - m.dq) + c.tau, -model.t_max, model.t_max);
@@ -137,11 +152,32 @@ bool SimulatedMotors::reply(size_t i) {
         e.frame.data[1] = CAN_ERR_CRTL_RX_PASSIVE;
       }
     }
-    if (transport_->send(e) != TxOutcome::kSent) ++send_failures_;
+    queue(e);
   }
-  // A host that went away is not the motors' problem: keep reading what it sent.
-  if (transport_->send(f) != TxOutcome::kSent) ++send_failures_;
+  queue(f);
   return true;
+}
+
+void SimulatedMotors::queue(const BusFrame& frame) {
+  if (pending_count_ == pending_.size()) flush();
+  pending_[pending_count_++] = frame;
+  if (!batch_replies_) flush();
+}
+
+void SimulatedMotors::flush() {
+  size_t sent = 0;
+  // A host that went away is not the motors' problem: keep reading what it sent.
+  if (pending_count_ > 0 && transport_->send_batch(pending_.data(), pending_count_, &sent) != TxOutcome::kSent) {
+    send_failures_ += static_cast<uint32_t>(pending_count_ - sent);
+  }
+  if (pending_count_ > 0 && batch_start_ns_ != 0) {
+    const int64_t busy = monotonic_ns() - batch_start_ns_;
+    ++batches_;
+    batch_busy_ns_ += busy;
+    max_batch_busy_ns_ = std::max(max_batch_busy_ns_, busy);
+  }
+  batch_start_ns_ = 0;
+  pending_count_ = 0;
 }
 
 bool SimulatedMotors::handle(const BusFrame& frame) {
@@ -184,10 +220,19 @@ bool SimulatedMotors::handle(const BusFrame& frame) {
 bool SimulatedMotors::serve_until(int64_t deadline_ns) {
   for (;;) {
     BusFrame frame;
-    const RxOutcome r = transport_->receive(&frame, deadline_ns);
-    if (r == RxOutcome::kTimeout) return true;
+    // With replies pending, take only what is already queued (deadline 0:
+    // no wait), then answer the whole batch before waiting again.
+    const bool answering = pending_count_ > 0;
+    const RxOutcome r = transport_->receive(&frame, answering ? 0 : deadline_ns);
+    if (r == RxOutcome::kFrame && !answering && pending_count_ == 0) batch_start_ns_ = monotonic_ns();
+    if (r == RxOutcome::kFrame && handle(frame)) continue;
+    if (r == RxOutcome::kFrame) {
+      flush();
+      return false;
+    }
+    flush();
     if (r == RxOutcome::kError) return false;
-    if (!handle(frame)) return false;
+    if (!answering) return true;
   }
 }
 

@@ -9,7 +9,10 @@
 // after a number of MIT commands: silence, an error state, a wrong DLC, ...
 //
 // Used in-process over the socketpair transport, and as the process
-// i2a-can-sim-motors on vcan0 in the VM test.
+// i2a-can-sim-motors on vcan0 in the VM test. Replies are queued while
+// frames are already waiting and go out in one send_batch (one sendmmsg)
+// per wake-up: under emulation a system call per frame made motor k's
+// answer wait for k sends (docs/can.md, "Measured figures").
 #pragma once
 
 #include <array>
@@ -67,18 +70,35 @@ class SimulatedMotors {
   SimulatedMotors(const ArmConfig& config, CanTransport* transport, double dt_s = 0.001);
 
   void set_fault(const SimFault& fault) { fault_ = fault; }
+  // true: a motor integrates the real time since its previous MIT command
+  // (at most 50 ms) instead of dt_s, as a real motor keeps following its
+  // last command between frames. The motor process does this: a late tick
+  // in the VM otherwise leaves the model behind the commanded path and its
+  // PD law overshoots. Runs are then no longer bit-reproducible.
+  void set_real_time(bool real_time) { real_time_ = real_time; }
+  // false: every reply is sent on its own (one system call per frame), as
+  // before batching; kept to measure what batching buys.
+  void set_batch_replies(bool batch) { batch_replies_ = batch; }
   void set_position(size_t motor, double motor_q) { motors_[motor].q = motor_q; }
   // Handles frames until deadline_ns (CLOCK_MONOTONIC). false: the transport failed or closed.
   bool serve_until(int64_t deadline_ns);
   size_t motor_count() const { return count_; }
   const SimMotor& motor(size_t i) const { return motors_[i]; }
   uint32_t send_failures() const { return send_failures_; }
+  // Wake-ups that answered frames, and the time from the first frame of a
+  // batch handed over by the transport to its replies sent (the motors' own
+  // reply time, without the bus).
+  int64_t batches() const { return batches_; }
+  int64_t batch_busy_ns() const { return batch_busy_ns_; }
+  int64_t max_batch_busy_ns() const { return max_batch_busy_ns_; }
 
  private:
   bool handle(const BusFrame& frame);
   void step(size_t i, const MitCommand& c);
   bool reply(size_t i);
   bool fault_active(size_t i) const;
+  void queue(const BusFrame& frame);
+  void flush();
 
   struct Spec {
     const MotorModel* model;
@@ -93,6 +113,13 @@ class SimulatedMotors {
   SimFault fault_;
   bool bus_fault_sent_ = false;
   uint32_t send_failures_ = 0;
+  // Replies of the frames handled since the last wait, in bus order.
+  std::array<BusFrame, 2 * (kMaxCanJoints + 1)> pending_{};
+  size_t pending_count_ = 0;
+  bool batch_replies_ = true;
+  bool real_time_ = false;
+  std::array<int64_t, kMaxCanJoints + 1> last_command_ns_{};
+  int64_t batch_start_ns_ = 0, batches_ = 0, batch_busy_ns_ = 0, max_batch_busy_ns_ = 0;
 };
 
 }  // namespace i2a::can

@@ -8,6 +8,7 @@
 // lateness, and the vcan / socketpair ratio of the exchange medians.
 //
 //   can_vm_bench [--ticks N]      (I2A_SIM_MOTORS, I2A_ARM_CONFIG as for the test)
+#include <sched.h>
 #include <time.h>
 
 #include <algorithm>
@@ -48,6 +49,17 @@ CanArmCommand hold(const ArmConfig& c, const CanArmState& s) {
   return cmd;
 }
 
+// I2A_LOOP_CPU / I2A_SIM_CPU (set by the VM script with 2 vCPUs): the
+// exchanging thread and the motors on different vCPUs, as in can_vcan_test.
+void pin_to_env_cpu(const char* var) {
+  const char* cpu = std::getenv(var);
+  if (cpu == nullptr) return;
+  cpu_set_t set;
+  CPU_ZERO(&set);
+  CPU_SET(std::atoi(cpu), &set);
+  if (sched_setaffinity(0, sizeof(set), &set) != 0) std::fprintf(stderr, "can_vm_bench: cannot pin to %s=%s\n", var, cpu);
+}
+
 int fail(const char* what, const char* detail) {
   std::fprintf(stderr, "can_vm_bench: %s: %s\n", what, detail);
   return 1;
@@ -66,6 +78,7 @@ int main(int argc, char** argv) {
   ArmConfig c = config.value();
   c.bus.interface = "vcan0";
   c.bus.reply_timeout_ns = 500000000;  // an emulated CPU on a loaded host stalls; the figures show by how much
+  pin_to_env_cpu("I2A_LOOP_CPU");
 
   // vcan0 against the motor process, 1 ms absolute deadlines (a late tick skips to the next deadline).
   std::vector<std::vector<int64_t>> round_trip(kMaxCanMotors);
@@ -95,6 +108,9 @@ int main(int argc, char** argv) {
         const int64_t behind = (now - next) / 1000000 + 1;
         missed += static_cast<int>(behind);
         next += behind * 1000000;
+        // Skipped periods count: the run lasts `ticks` periods whatever the host's speed.
+        t += static_cast<int>(behind);
+        if (t >= ticks) break;
       }
       const timespec wake{static_cast<time_t>(next / 1000000000), static_cast<long>(next % 1000000000)};
       clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &wake, nullptr);
@@ -112,6 +128,7 @@ int main(int argc, char** argv) {
     if (!pair.is_ok()) return fail("socketpair", pair.status().message().c_str());
     SimulatedMotors sim(c, pair.value().motors.get());
     std::thread serving([&] {
+      pin_to_env_cpu("I2A_SIM_CPU");
       while (sim.serve_until(monotonic_ns() + 5000000)) {
       }
     });
@@ -138,8 +155,8 @@ int main(int argc, char** argv) {
   const Stats e = stats(exchange), b = stats(base), l = stats(late);
   int over = 0;
   for (int64_t x : exchange) over += x > 1000000 ? 1 : 0;
-  std::printf("I2A-VM-BENCH exchange per tick, vcan0: %.0f / %.0f / %.0f (%d of %d over 1 ms)\n", e.median_us, e.p99_us,
-              e.max_us, over, ticks);
+  std::printf("I2A-VM-BENCH exchange per tick, vcan0: %.0f / %.0f / %.0f (%d of %zu over 1 ms)\n", e.median_us, e.p99_us,
+              e.max_us, over, exchange.size());
   std::printf("I2A-VM-BENCH exchange per tick, socketpair baseline: %.0f / %.0f / %.0f\n", b.median_us, b.p99_us, b.max_us);
   std::printf("I2A-VM-BENCH ratio vcan0 / socketpair (medians): %.2f\n", e.median_us / b.median_us);
   std::printf("I2A-VM-BENCH wake-up lateness: %.0f / %.0f / %.0f; missed periods %d\n", l.median_us, l.p99_us, l.max_us,
