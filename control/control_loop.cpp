@@ -16,11 +16,11 @@ bool all_finite(const JointVector& v) {
   return true;
 }
 
-// The robot's q_d differs from the loop's last command by more than
-// rounding: the robot did not apply it. The targets copy the command's
-// doubles (the simulator and the FCI bit for bit), so any real drop is a
-// whole tick of motion, far above this unless the arm is all but at rest,
-// where a missed drop changes nothing the guard would see.
+// The robot's q_d differs from the loop's own model by more than rounding:
+// the robot did not apply the command. The targets copy the command's
+// doubles (the simulator and the FCI bit for bit), so the two agree exactly
+// otherwise. A drop during a phase of constant acceleration goes unseen:
+// the robot then carries on exactly what the loop sent, so nothing differs.
 constexpr double kDroppedCommandTolerance = 1e-12;
 }  // namespace
 
@@ -218,6 +218,7 @@ targets::JointCommand ControlLoop::on_tick(const targets::RobotState& state, int
   // arrived too late and the robot dropped it, carrying the one before on.
   // The guard then checks against what the robot holds, not what the loop
   // believes it sent.
+  // A state with non-finite desired values is not believed: the model stands.
   const motion::CommandHistory modelled = elapsed > 1 ? motion::extrapolate(history_, elapsed - 1) : history_;
   bool dropped = false;
   if (elapsed > 0 && all_finite(state.q_d) && all_finite(state.dq_d) && all_finite(state.ddq_d)) {
