@@ -7,6 +7,10 @@ i2a_add_gtest(safety_check_test
           chunk_io_test.cpp rlbench_scene_test.cpp
   LIBS i2a_safety opencv_core opencv_imgcodecs)
 
+# The Panda / FR3 through robot::ArmModel against the digest recorded by the
+# Franka-only check (tests/safety/golden/).
+i2a_add_gtest(safety_franka_equivalence_test SOURCES franka_equivalence_test.cpp LIBS i2a_safety)
+
 # `i2a check` end to end (exit codes, JSON, one stderr line); inputs are
 # written by make_check_inputs into a temporary directory.
 add_executable(make_check_inputs make_check_inputs.cpp)
