@@ -167,12 +167,13 @@ targets::JointCommand ControlLoop::on_tick(const targets::RobotState& state, int
     history_ = motion::CommandHistory{state.q, {}, {}};
     active_id_ = 0;
     seen_heartbeat_ = heartbeat_.load(std::memory_order_acquire);
-    heartbeat_tick_ = 0;
+    heartbeat_period_ = 0;
+    periods_ = 0;
     gripper_opening_ = config_.gripper_opening;
     elapsed = 0;
   } else {
     if (elapsed < 1) elapsed = 1;
-    tick_ += elapsed;
+    periods_ += elapsed;
     if (elapsed > 1) {
       counters_.missed_ticks.fetch_add(elapsed - 1, std::memory_order_relaxed);
       counters_.overruns.fetch_add(1, std::memory_order_relaxed);
@@ -182,15 +183,21 @@ targets::JointCommand ControlLoop::on_tick(const targets::RobotState& state, int
     }
   }
   counters_.ticks.fetch_add(1, std::memory_order_relaxed);
+  // Ticks the loop's clock moves on. A robot that carries the last command
+  // on moved over the gap: the clock counts every period and the command
+  // rejoins the path below. One that holds stood still: the clock (and the
+  // path with it) pauses, and the next command is the path's next tick.
+  const int steps = config_.gaps == targets::GapBehaviour::kHolds && elapsed > 1 ? 1 : elapsed;
+  tick_ += steps;  // 0 on the first tick
 
   // Watchdog.
   const uint64_t beat = heartbeat_.load(std::memory_order_acquire);
   if (beat != seen_heartbeat_) {
     seen_heartbeat_ = beat;
-    heartbeat_tick_ = tick_;
+    heartbeat_period_ = periods_;
   }
   if (brake_requested_.exchange(false, std::memory_order_acq_rel) ||
-      (mode_ == ControlMode::kFollow && tick_ - heartbeat_tick_ > config_.heartbeat_timeout_ticks)) {
+      (mode_ == ControlMode::kFollow && periods_ - heartbeat_period_ > config_.heartbeat_timeout_ticks)) {
     start_brake();
   }
 
@@ -219,9 +226,9 @@ targets::JointCommand ControlLoop::on_tick(const targets::RobotState& state, int
   // The guard then checks against what the robot holds, not what the loop
   // believes it sent.
   // A state with non-finite desired values is not believed: the model stands.
-  const motion::CommandHistory modelled = elapsed > 1 ? motion::extrapolate(history_, elapsed - 1) : history_;
+  const motion::CommandHistory modelled = steps > 1 ? motion::extrapolate(history_, steps - 1) : history_;
   bool dropped = false;
-  if (elapsed > 0 && all_finite(state.q_d) && all_finite(state.dq_d) && all_finite(state.ddq_d)) {
+  if (steps > 0 && all_finite(state.q_d) && all_finite(state.dq_d) && all_finite(state.ddq_d)) {
     history_ = motion::CommandHistory{state.q_d, state.dq_d, state.ddq_d};
     for (int j = 0; j < kArmDof; ++j) {
       if (std::abs(history_.q[j] - modelled.q[j]) > kDroppedCommandTolerance) dropped = true;
@@ -232,7 +239,7 @@ targets::JointCommand ControlLoop::on_tick(const targets::RobotState& state, int
   }
   // Missed ticks or a dropped command: start a correction from the
   // carried-on command.
-  if ((elapsed > 1 || dropped) && config_.rejoin_ticks > 0) {
+  if ((steps > 1 || dropped) && config_.rejoin_ticks > 0) {
     const double dt = motion::kTickSeconds;
     JointVector e{}, de{}, dde{};
     for (int j = 0; j < kArmDof; ++j) {
@@ -263,13 +270,13 @@ targets::JointCommand ControlLoop::on_tick(const targets::RobotState& state, int
     start_brake();
   }
   // The guard checks this command against the carried-on one, one tick later.
-  const JointVector limited = elapsed > 0 ? motion::limit_rate(config_.model, q_c, history_) : q_c;
+  const JointVector limited = steps > 0 ? motion::limit_rate(config_.model, q_c, history_) : q_c;
   uint8_t was_limited = 0;
   for (int j = 0; j < kArmDof; ++j) {
     if (std::abs(limited[j] - q_c[j]) > 1e-12) was_limited = 1;
   }
   if (was_limited) counters_.limit_interventions.fetch_add(1, std::memory_order_relaxed);
-  history_ = elapsed > 0 ? motion::next_history(limited, history_) : motion::CommandHistory{limited, {}, {}};
+  history_ = steps > 0 ? motion::next_history(limited, history_) : motion::CommandHistory{limited, {}, {}};
   // The guard held the command back (a correction or a plan asked for more
   // than the limits allow): from the command actually sent, plan the way
   // back again. Tracking the old target through the guard alone is not a

@@ -4,7 +4,9 @@
 // and records the tick.
 //
 // Each tick (on_tick, real-time: no allocation, lock, log, I/O or throw):
-//   1. count the elapsed periods (missed ticks = overruns, longest stall);
+//   1. count the elapsed periods (missed ticks = overruns, longest stall)
+//      and move the loop's clock on: by every period, or, on a robot that
+//      holds its last command over a gap (LoopConfig::gaps), by one;
 //   2. watchdog: a brake request, or no heartbeat from the inference side
 //      for heartbeat_timeout_ticks while moving, replaces the rest of the
 //      motion by the quickest stop on the same path inside the limits;
@@ -55,7 +57,22 @@ struct LoopConfig {
   int64_t heartbeat_timeout_ticks = 300;  // no heartbeat this long while moving: brake
   int64_t rejoin_ticks = 150;             // after missed ticks, back on the trajectory within this
   double gripper_opening = robot::kMaxGripperOpening;  // m, the fingers' opening when the loop starts
+  // How the robot bridges missed ticks (RobotTarget::gap_behaviour()). With
+  // kHolds the loop's clock (tick, switch ticks, the trajectory's time)
+  // counts only the ticks that ran: the robot stood still over the gap, so
+  // the motion resumes where it stopped, one tick on, without a rejoin.
+  // The watchdog keeps counting periods (real time) either way.
+  targets::GapBehaviour gaps = targets::GapBehaviour::kCarriesOn;
 };
+
+// The loop's configuration for a target: its arm description and how it
+// bridges missed ticks; the rest at the defaults.
+inline LoopConfig loop_config_for(const targets::RobotTarget& target) {
+  LoopConfig config;
+  config.model = target.model();
+  config.gaps = target.gap_behaviour();
+  return config;
+}
 
 // What the loop runs, as the planner (another thread) reads it.
 struct LoopStatus {
@@ -127,8 +144,9 @@ class ControlLoop final : public targets::TickHandler {
 
   // Loop-thread state.
   bool started_ = false;
-  int64_t tick_ = 0;
+  int64_t tick_ = 0;             // the loop's clock (LoopConfig::gaps)
   int64_t previous_tick_ = -1;  // the tick before this one (-1 on the first)
+  int64_t periods_ = 0;         // 1 ms periods since the first tick, missed ones included
   ControlMode mode_ = ControlMode::kHold;
   Chunk active_;               // copy of the chunk being followed
   uint64_t active_id_ = 0;
@@ -143,7 +161,7 @@ class ControlLoop final : public targets::TickHandler {
   int64_t rejoin_start_ = 0;
   std::array<std::array<double, 6>, robot::kArmDof> rejoin_{};
   uint64_t seen_heartbeat_ = 0;
-  int64_t heartbeat_tick_ = 0;
+  int64_t heartbeat_period_ = 0;  // periods_ when the last new heartbeat was seen
   TickLog log_;
   LoopCounters counters_;
 

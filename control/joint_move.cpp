@@ -55,8 +55,7 @@ JointMoveReport run_joint_move(targets::RobotTarget& target, const JointMoveOpti
     return report;
   }
 
-  LoopConfig loop_config;
-  loop_config.model = model;
+  LoopConfig loop_config = loop_config_for(target);
   loop_config.gripper_opening = options.gripper_opening;
   // One keypose, no observation stream: the motion ends at rest on its own,
   // so no heartbeat watchdog (a starved calling thread must not brake it);

@@ -213,9 +213,13 @@ TargetError CanRobotTarget::run(targets::TickHandler& handler) noexcept {
       result = stop_with(bus_error());
       break;
     }
+    // The state's desired derivatives are per call (one tick each, the
+    // clock the loop runs on for a robot that holds over gaps); the motors
+    // get the velocity over the periods that really passed (v above).
     for (int j = 0; j < kArmDof; ++j) {
-      ddq_d_[j] = (v[j] - dq_d_[j]) / dt;
-      dq_d_[j] = v[j];
+      const double per_call = tick == 0 ? 0.0 : (command.q[j] - q_d_[j]) / kTick;
+      ddq_d_[j] = (per_call - dq_d_[j]) / kTick;
+      dq_d_[j] = per_call;
       q_d_[j] = command.q[j];
     }
     if (command.motion_finished) break;

@@ -48,6 +48,8 @@ class CanRobotTarget final : public targets::RobotTarget {
   // The arm's own description (can_arm_model.h): its joint ranges, limits,
   // chain and spheres from the config.
   const robot::ArmModel& model() const noexcept override { return model_; }
+  // The motors hold their last MIT command over a missed tick.
+  targets::GapBehaviour gap_behaviour() const noexcept override { return targets::GapBehaviour::kHolds; }
   targets::TargetError read_once(targets::RobotState* state) noexcept override;
   targets::TargetError run(targets::TickHandler& handler) noexcept override;
   targets::TargetError recover() noexcept override;

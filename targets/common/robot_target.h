@@ -91,6 +91,14 @@ struct GripperCommand {
   double epsilon_inner = 0.005, epsilon_outer = 0.005;  // m (grasp)
 };
 
+// What the robot does in a period without a command (a missed tick).
+// kCarriesOn: it carries the last command on with constant acceleration
+// (the Franka's FCI; the simulator models it). kHolds: it holds the last
+// command (MIT-mode CAN motors keep their last position target); the loop
+// then pauses its trajectory clock over the gap, so the motion resumes
+// where it stopped instead of chasing a path that ran on without it.
+enum class GapBehaviour : uint8_t { kCarriesOn, kHolds };
+
 class RobotTarget {
  public:
   virtual ~RobotTarget() = default;
@@ -99,6 +107,10 @@ class RobotTarget {
   // planner and the collision check take everything they know about the
   // robot from it. Fixed for the target's lifetime.
   virtual const robot::ArmModel& model() const noexcept = 0;
+  // How missed ticks are bridged (the loop's clock follows it). A target
+  // that holds reports q_d, dq_d, ddq_d per call (one tick per call), the
+  // clock the loop then runs on.
+  virtual GapBehaviour gap_behaviour() const noexcept { return GapBehaviour::kCarriesOn; }
   // The current state outside a motion (not real-time).
   virtual TargetError read_once(RobotState* state) noexcept = 0;
   // Runs one joint position motion: blocks, calling handler.on_tick once

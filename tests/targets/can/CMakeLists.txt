@@ -34,4 +34,5 @@ i2a_add_gtest(can_robot_target_test SOURCES can_robot_target_test.cpp LIBS i2a_t
 i2a_add_gtest(can_zero_allocation_test SOURCES can_zero_allocation_test.cpp LIBS i2a_target_can Threads::Threads)
 if(TARGET i2a_control)
   i2a_add_gtest(can_control_loop_test SOURCES can_control_loop_test.cpp LIBS i2a_target_can i2a_control Threads::Threads)
+  i2a_add_gtest(can_missed_ticks_test SOURCES can_missed_ticks_test.cpp LIBS i2a_target_can i2a_control Threads::Threads)
 endif()

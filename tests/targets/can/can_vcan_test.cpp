@@ -325,8 +325,7 @@ class KeyposeCycle final : public targets::TickHandler {
       off = std::max(off, std::fabs(c.q[j] - goal[j]));
       err = std::max(err, std::fabs(state.q[j] - goal[j]));
     }
-    // Within 1 mrad: on a host that misses most periods the loop's rejoin
-    // correction after each gap keeps the command a hair off the path's end.
+    // The command ends exactly on the keypose; 1 mrad only marks the approach.
     if (submitted_) closest_command = std::min(closest_command, off);
     if (submitted_ && off < 1e-3 && at_goal_tick_ < 0) at_goal_tick_ = tick_;
     // 200 ticks after the goal is commanded the motors have settled: the goal is reached; next keypose.
@@ -339,10 +338,14 @@ class KeyposeCycle final : public targets::TickHandler {
       next_submit_tick_ = tick_ + 1;
       if (tick_ >= ticks_) finished_at_goal = true;
     }
-    if (finished_at_goal || tick_ >= ticks_ + 5000) c.motion_finished = true;
+    // After the run's time, the keypose being followed is finished (however
+    // few periods a slow host meets: the motors hold over a missed period
+    // and the loop's clock waits with them), up to a cap.
+    if (finished_at_goal || tick_ >= ticks_ + kMaxExtraPeriods) c.motion_finished = true;
     return c;
   }
 
+  static constexpr int64_t kMaxExtraPeriods = 30000;  // 30 s past the run's time
   int64_t calls = 0, resubmissions = 0, limit_violations = 0;
   int goals_reached = 0;
   bool finished_at_goal = false;
@@ -425,7 +428,7 @@ TEST(CanVcan, PacedControlLoopTiming) {
   goal[1] += 0.2;
   goal[3] += 0.25;
   goal[5] += 0.1;
-  control::ControlLoop loop(control::LoopConfig{target.value()->model()});
+  control::ControlLoop loop(control::loop_config_for(*target.value()));
   control::PlannerConfig planner_config{target.value()->model()};
   // A switch tick far enough ahead that an emulator stall rarely makes the chunk stale.
   planner_config.lead_ticks = 200;
@@ -475,20 +478,14 @@ TEST(CanVcan, PacedControlLoopTiming) {
   ASSERT_EQ(result, targets::TargetError::kNone) << target.value()->last_fault().message.data();
   ASSERT_TRUE(driver.submit_status.is_ok()) << driver.submit_status.message();
   EXPECT_EQ(driver.limit_violations, 0) << "commands outside the arm's limits";
-  // Every keypose reached: asserted when the loop kept its clock (at most
-  // 5 % of the periods missed, as on a real kernel) or ran unpaced. Under
-  // TCG most periods are missed, and the loop then never brings its command
-  // onto the keypose (a rejoin after every gap, the rate limiter stepping
-  // in; the closest approach is printed above): an open issue of the loop,
-  // reported, not hidden by a looser check here (docs/can.md).
-  const bool kept_clock = period_us == 0 || 20 * pacer.missed_ticks() <= periods;
-  if (kept_clock) {
-    EXPECT_TRUE(driver.finished_at_goal) << "the loop did not reach its keypose within 5 s after the run";
-    EXPECT_GE(driver.goals_reached, 1);
-  } else {
-    std::printf("I2A-VM-BENCH paced loop: keypose reached NOT asserted: %lld of %lld periods missed\n",
-                static_cast<long long>(pacer.missed_ticks()), static_cast<long long>(periods));
-  }
+  // Every keypose reached, however many periods the host missed (under TCG
+  // most of them): the motors hold over a gap and the loop's clock pauses
+  // with them (LoopConfig::gaps), so the motion resumes where it stopped;
+  // no rejoin is needed, and no limit is touched.
+  EXPECT_TRUE(driver.finished_at_goal) << "the loop did not reach its keypose within 30 s after the run";
+  EXPECT_GE(driver.goals_reached, 1);
+  EXPECT_EQ(loop.counters().rejoins.load(), 0);
+  EXPECT_EQ(loop.counters().limit_interventions.load(), 0);
   EXPECT_LT(driver.worst_goal_error, 0.02) << "measured joint off its keypose 200 ticks after the goal was commanded";
   for (size_t m = 0; m < bus.motor_count(); ++m) {
     EXPECT_GT(bus.sent(m), 0) << "motor " << m;
@@ -546,7 +543,7 @@ TEST(CanVcan, PacedControlLoopFaultEndsInSafeStop) {
   robot::JointVector goal = s.q;
   goal[0] += 0.3;
   goal[3] += 0.25;
-  control::ControlLoop loop(control::LoopConfig{target.value()->model()});
+  control::ControlLoop loop(control::loop_config_for(*target.value()));
   control::PlannerConfig planner_config{target.value()->model()};
   planner_config.lead_ticks = 200;
   control::ChunkPlanner planner(loop, planner_config);
