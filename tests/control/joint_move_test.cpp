@@ -46,6 +46,12 @@ TEST(JointMove, ReachesTheGoalOnTheSimulatorInsideTheLimits) {
     targets::SimConfig sim_config;
     sim_config.model = model;
     sim_config.pacer = &pacer;
+    // Real-time pacing without real-time scheduling (rt off) on a shared
+    // machine: a 20 ms stall of the host would end the run with the FCI's
+    // communication_constraints_violation, which says nothing about the
+    // loop (that stop has its own tests). Every gap is ridden out instead,
+    // and every command is still checked by the simulator.
+    sim_config.max_missed_ticks = 1000;
     targets::SimTarget sim(sim_config);
     JointMoveOptions options;
     options.goal = near_ready(0.15, -0.1);
