@@ -6,16 +6,10 @@
 namespace i2a::control {
 
 using robot::JointVector;
+using robot::all_finite;
 using robot::kArmDof;
 
 namespace {
-bool all_finite(const JointVector& v) {
-  for (double x : v) {
-    if (!std::isfinite(x)) return false;
-  }
-  return true;
-}
-
 // The robot's q_d differs from the loop's own model by more than rounding:
 // the robot did not apply the command. The targets copy the command's
 // doubles (the simulator and the FCI bit for bit), so the two agree exactly

@@ -8,14 +8,8 @@ namespace i2a::motion {
 namespace {
 
 using robot::JointVector;
+using robot::all_finite;
 using robot::kArmDof;
-
-bool all_finite(const JointVector& v) {
-  for (double x : v) {
-    if (!std::isfinite(x)) return false;
-  }
-  return true;
-}
 
 double distance(const JointVector& a, const JointVector& b) {
   double sum = 0.0;

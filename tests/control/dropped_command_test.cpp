@@ -191,5 +191,78 @@ TEST(DroppedCommands, DropsWhileRejoiningAfterAStallBreakNoLimit) {
   }
 }
 
+// A state whose desired values are not finite (a corrupt packet, a driver
+// bug) is not believed: the loop keeps its own model of what the robot
+// holds, so its commands are those of a clean run, bit for bit, and no
+// dropped command is counted.
+class CorruptingDriver final : public targets::TickHandler {
+ public:
+  CorruptingDriver(ControlLoop& loop, ChunkPlanner& planner, const JointVector& goal, std::set<int64_t> corrupt)
+      : loop_(loop), planner_(planner), goal_(goal), corrupt_(std::move(corrupt)) {}
+
+  targets::JointCommand on_tick(const targets::RobotState& state, int elapsed) noexcept override {
+    tick_ += elapsed;
+    loop_.heartbeat();
+    if (tick_ == 5) {
+      SubmitResult r;
+      submitted_ok_ = planner_.submit(std::span<const JointVector>(&goal_, 1), tick_, state.q, &r).is_ok();
+    }
+    if (loop_.counters().chunks_switched.load() > 0) loop_.request_finish();
+    targets::RobotState seen = state;
+    if (corrupt_.count(tick_) != 0) {
+      // One field per tick, in turn: q_d, dq_d, ddq_d.
+      const int which = static_cast<int>(tick_ % 3);
+      JointVector& field = which == 0 ? seen.q_d : which == 1 ? seen.dq_d : seen.ddq_d;
+      field[static_cast<size_t>(tick_ % kArmDof)] = which == 2 ? INFINITY : NAN;
+      ++corrupted_;
+    }
+    targets::JointCommand c = loop_.on_tick(seen, elapsed);
+    if (tick_ >= 20000) c.motion_finished = true;
+    applied.push_back(c.q);
+    return c;
+  }
+  bool submitted_ok() const { return submitted_ok_; }
+  int corrupted() const { return corrupted_; }
+  std::vector<JointVector> applied;
+
+ private:
+  ControlLoop& loop_;
+  ChunkPlanner& planner_;
+  JointVector goal_;
+  std::set<int64_t> corrupt_;
+  int64_t tick_ = 0;
+  int corrupted_ = 0;
+  bool submitted_ok_ = true;
+};
+
+TEST(DroppedCommands, AStateWithNonFiniteDesiredValuesIsNotBelieved) {
+  const robot::ArmModel model = robot::panda_arm();
+  auto run_with = [&](const std::set<int64_t>& corrupt, int* corrupted, int64_t* counted) {
+    targets::SimConfig sim_config;
+    sim_config.model = model;
+    targets::SimTarget sim(sim_config);
+    ControlLoop loop(LoopConfig{model});
+    ChunkPlanner planner(loop, PlannerConfig{model});
+    CorruptingDriver driver(loop, planner, goal_for(model), corrupt);
+    EXPECT_EQ(sim.run(driver), targets::TargetError::kNone);
+    EXPECT_TRUE(driver.submitted_ok());
+    *corrupted = driver.corrupted();
+    *counted = loop.counters().dropped_commands.load();
+    return driver.applied;
+  };
+  int clean_corrupted = 0, corrupted = 0;
+  int64_t clean_counted = 0, counted = 0;
+  const std::vector<JointVector> clean = run_with({}, &clean_corrupted, &clean_counted);
+  std::set<int64_t> ticks;
+  for (int64_t t = 3; t < 1500; t += 7) ticks.insert(t);
+  const std::vector<JointVector> with_bad_states = run_with(ticks, &corrupted, &counted);
+  EXPECT_GT(corrupted, 50);  // the motion takes about 470 ticks
+  EXPECT_EQ(counted, 0) << "a non-finite state must not count as a dropped command";
+  ASSERT_EQ(with_bad_states.size(), clean.size());
+  for (size_t k = 0; k < clean.size(); ++k) ASSERT_EQ(with_bad_states[k], clean[k]) << "tick " << k;
+  ASSERT_GE(clean.size(), 2u);
+  EXPECT_LT(max_abs_diff(clean.back(), goal_for(model)), 1e-12);
+}
+
 }  // namespace
 }  // namespace i2a::control
