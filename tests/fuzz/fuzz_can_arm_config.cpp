@@ -1,7 +1,8 @@
 // Fuzz target: the CAN arm config parser (targets/can/arm_config.h) must
 // refuse bad text with an error and never crash; what it accepts must hold
 // the invariants the arm relies on (models set, limits ordered and inside
-// the motor range, gains in range, ids 11-bit and distinct).
+// the motor range, acceleration and jerk limits positive and finite, gains
+// in range, ids 11-bit and distinct).
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
@@ -20,6 +21,9 @@ void check_motor(const i2a::can::MotorConfig& m) {
   if (!(m.kp >= 0.0 && m.kp <= m.model->kp_max && m.kd >= 0.0 && m.kd <= m.model->kd_max)) __builtin_trap();
   if (m.send_id > 0x7FF || m.recv_id > 0x7FF || m.send_id == m.recv_id) __builtin_trap();
   if (m.direction != 1 && m.direction != -1) __builtin_trap();
+  // The planner and the loop's guard divide by these.
+  if (!(std::isfinite(m.max_acceleration) && m.max_acceleration > 0.0)) __builtin_trap();
+  if (!(std::isfinite(m.max_jerk) && m.max_jerk > 0.0)) __builtin_trap();
 }
 
 }  // namespace
