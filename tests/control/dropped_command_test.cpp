@@ -35,10 +35,13 @@ using robot::RobotModel;
 // loop's command on the ticks in `drops`: the simulator then receives what
 // the robot carries on from its state, which is what it applies after a
 // lost command.
+// On the ticks in `corrupt` it hands the loop a state with one desired
+// value made non-finite instead (q_d, dq_d, ddq_d in turn).
 class DroppingDriver final : public targets::TickHandler {
  public:
-  DroppingDriver(ControlLoop& loop, ChunkPlanner& planner, const JointVector& goal, std::set<int64_t> drops)
-      : loop_(loop), planner_(planner), goal_(goal), drops_(std::move(drops)) {}
+  DroppingDriver(ControlLoop& loop, ChunkPlanner& planner, const JointVector& goal, std::set<int64_t> drops,
+                 std::set<int64_t> corrupt = {})
+      : loop_(loop), planner_(planner), goal_(goal), drops_(std::move(drops)), corrupt_(std::move(corrupt)) {}
 
   targets::JointCommand on_tick(const targets::RobotState& state, int elapsed) noexcept override {
     tick_ += elapsed;
@@ -50,7 +53,14 @@ class DroppingDriver final : public targets::TickHandler {
       submitted_ok_ = submitted_ok_ && planner_.submit(std::span<const JointVector>(&goal_, 1), tick_, state.q, &r).is_ok();
     }
     if (loop_.counters().chunks_switched.load() > 0) loop_.request_finish();
-    targets::JointCommand c = loop_.on_tick(state, elapsed);
+    targets::RobotState seen = state;
+    if (corrupt_.count(tick_) != 0) {
+      const int which = static_cast<int>(tick_ % 3);
+      JointVector& field = which == 0 ? seen.q_d : which == 1 ? seen.dq_d : seen.ddq_d;
+      field[static_cast<size_t>(tick_ % kArmDof)] = which == 2 ? INFINITY : NAN;
+      ++corrupted_;
+    }
+    targets::JointCommand c = loop_.on_tick(seen, elapsed);
     if (tick_ >= 20000) c.motion_finished = true;
     if (drops_.count(tick_) != 0 && !c.motion_finished) {
       const motion::CommandHistory held =
@@ -63,6 +73,7 @@ class DroppingDriver final : public targets::TickHandler {
   }
   int64_t tick() const { return tick_; }
   int dropped() const { return dropped_; }
+  int corrupted() const { return corrupted_; }
   bool submitted_ok() const { return submitted_ok_; }
 
   std::vector<JointVector> applied;  // what the robot applied, tick by tick
@@ -71,9 +82,9 @@ class DroppingDriver final : public targets::TickHandler {
   ControlLoop& loop_;
   ChunkPlanner& planner_;
   JointVector goal_;
-  std::set<int64_t> drops_;
+  std::set<int64_t> drops_, corrupt_;
   int64_t tick_ = 0;
-  int dropped_ = 0;
+  int dropped_ = 0, corrupted_ = 0;
   bool submitted_ok_ = true;
 };
 
@@ -195,46 +206,6 @@ TEST(DroppedCommands, DropsWhileRejoiningAfterAStallBreakNoLimit) {
 // bug) is not believed: the loop keeps its own model of what the robot
 // holds, so its commands are those of a clean run, bit for bit, and no
 // dropped command is counted.
-class CorruptingDriver final : public targets::TickHandler {
- public:
-  CorruptingDriver(ControlLoop& loop, ChunkPlanner& planner, const JointVector& goal, std::set<int64_t> corrupt)
-      : loop_(loop), planner_(planner), goal_(goal), corrupt_(std::move(corrupt)) {}
-
-  targets::JointCommand on_tick(const targets::RobotState& state, int elapsed) noexcept override {
-    tick_ += elapsed;
-    loop_.heartbeat();
-    if (tick_ == 5) {
-      SubmitResult r;
-      submitted_ok_ = planner_.submit(std::span<const JointVector>(&goal_, 1), tick_, state.q, &r).is_ok();
-    }
-    if (loop_.counters().chunks_switched.load() > 0) loop_.request_finish();
-    targets::RobotState seen = state;
-    if (corrupt_.count(tick_) != 0) {
-      // One field per tick, in turn: q_d, dq_d, ddq_d.
-      const int which = static_cast<int>(tick_ % 3);
-      JointVector& field = which == 0 ? seen.q_d : which == 1 ? seen.dq_d : seen.ddq_d;
-      field[static_cast<size_t>(tick_ % kArmDof)] = which == 2 ? INFINITY : NAN;
-      ++corrupted_;
-    }
-    targets::JointCommand c = loop_.on_tick(seen, elapsed);
-    if (tick_ >= 20000) c.motion_finished = true;
-    applied.push_back(c.q);
-    return c;
-  }
-  bool submitted_ok() const { return submitted_ok_; }
-  int corrupted() const { return corrupted_; }
-  std::vector<JointVector> applied;
-
- private:
-  ControlLoop& loop_;
-  ChunkPlanner& planner_;
-  JointVector goal_;
-  std::set<int64_t> corrupt_;
-  int64_t tick_ = 0;
-  int corrupted_ = 0;
-  bool submitted_ok_ = true;
-};
-
 TEST(DroppedCommands, AStateWithNonFiniteDesiredValuesIsNotBelieved) {
   const robot::ArmModel model = robot::panda_arm();
   auto run_with = [&](const std::set<int64_t>& corrupt, int* corrupted, int64_t* counted) {
@@ -243,7 +214,7 @@ TEST(DroppedCommands, AStateWithNonFiniteDesiredValuesIsNotBelieved) {
     targets::SimTarget sim(sim_config);
     ControlLoop loop(LoopConfig{model});
     ChunkPlanner planner(loop, PlannerConfig{model});
-    CorruptingDriver driver(loop, planner, goal_for(model), corrupt);
+    DroppingDriver driver(loop, planner, goal_for(model), {}, corrupt);
     EXPECT_EQ(sim.run(driver), targets::TargetError::kNone);
     EXPECT_TRUE(driver.submitted_ok());
     *corrupted = driver.corrupted();
