@@ -14,6 +14,7 @@ add_library(i2a_kernels STATIC
   norm/layernorm_scalar.cpp
   attention/softmax_scalar.cpp
   attention/softmax_exp_scalar.cpp
+  attention/fused_attention_scalar.cpp
   attention/rotary_scalar.cpp
   resize/bilinear_scalar.cpp)
 target_include_directories(i2a_kernels PUBLIC ${PROJECT_SOURCE_DIR})
@@ -23,14 +24,18 @@ if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64")
   # The FMA-chain GEMM's fast build: same source, std::fma as an instruction.
   target_sources(i2a_kernels PRIVATE gemm/gemm_fma_k256_fma3.cpp gemm/packed_gemm_avx2.cpp
                                      gemm/packed_gemm_avx512.cpp peak/fma_peak_avx2.cpp peak/fma_peak_avx512.cpp
-                                     attention/softmax_avx2.cpp attention/softmax_avx512.cpp)
+                                     attention/softmax_avx2.cpp attention/softmax_avx512.cpp
+                                     attention/fused_attention_avx2.cpp attention/fused_attention_avx512.cpp)
   set_source_files_properties(gemm/gemm_fma_k256_fma3.cpp PROPERTIES COMPILE_OPTIONS "-mfma")
-  set_source_files_properties(gemm/packed_gemm_avx2.cpp peak/fma_peak_avx2.cpp attention/softmax_avx2.cpp PROPERTIES COMPILE_OPTIONS "-mavx2;-mfma")
-  set_source_files_properties(gemm/packed_gemm_avx512.cpp peak/fma_peak_avx512.cpp attention/softmax_avx512.cpp PROPERTIES COMPILE_OPTIONS
+  set_source_files_properties(gemm/packed_gemm_avx2.cpp peak/fma_peak_avx2.cpp attention/softmax_avx2.cpp attention/fused_attention_avx2.cpp
+                              PROPERTIES COMPILE_OPTIONS "-mavx2;-mfma")
+  set_source_files_properties(gemm/packed_gemm_avx512.cpp peak/fma_peak_avx512.cpp attention/softmax_avx512.cpp
+                              attention/fused_attention_avx512.cpp PROPERTIES COMPILE_OPTIONS
                               "-mavx512f;-mavx2;-mfma")
   target_compile_definitions(i2a_kernels PRIVATE I2A_HAVE_FMA3_KERNELS=1 I2A_HAVE_X86_KERNELS=1)
 elseif(CMAKE_SYSTEM_PROCESSOR MATCHES "aarch64|arm64")
   # AdvSIMD is in the aarch64 base ISA: no flag needed.
-  target_sources(i2a_kernels PRIVATE gemm/packed_gemm_neon.cpp peak/fma_peak_neon.cpp attention/softmax_neon.cpp)
+  target_sources(i2a_kernels PRIVATE gemm/packed_gemm_neon.cpp peak/fma_peak_neon.cpp attention/softmax_neon.cpp
+                                     attention/fused_attention_neon.cpp)
   target_compile_definitions(i2a_kernels PRIVATE I2A_HAVE_NEON_KERNELS=1)
 endif()

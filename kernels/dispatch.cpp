@@ -32,6 +32,7 @@ void fill_scalar(KernelTable* t) {
   t->layernorm = layernorm_scalar;
   t->softmax_rows = softmax_rows_scalar;
   t->softmax_exp_rows = softmax_exp_f32_fma_lanes16_scalar;
+  t->attention_fused = {attention_f32_fused_softmax_exp_1row_scalar, 1};
   t->rotary_apply = rotary_apply_scalar;
   t->bilinear_resize = bilinear_resize_scalar;
   t->gemm_packed = {gemm_f32_fma_k256_packed_4x16_scalar, 16};
@@ -48,6 +49,7 @@ void fill_avx2(KernelTable* t) {
   t->gemm_packed_narrow = {gemm_f32_fma_k256_packed_12x8_avx2, 8};
   t->softmax_rows = softmax_rows_avx2;
   t->softmax_exp_rows = softmax_exp_f32_fma_lanes16_avx2;
+  t->attention_fused = {attention_f32_fused_softmax_exp_8rows_avx2, 8};
   t->conv_implicit = {conv2d_f32_fma_k256_implicit_6x16_avx2, 16};
 }
 
@@ -58,6 +60,7 @@ void fill_avx512(KernelTable* t) {
   t->gemm_packed_narrow = {gemm_f32_fma_k256_packed_16x16_avx512, 16};
   t->softmax_rows = softmax_rows_avx512;
   t->softmax_exp_rows = softmax_exp_f32_fma_lanes16_avx512;
+  t->attention_fused = {attention_f32_fused_softmax_exp_16rows_avx512, 16};
   t->conv_implicit = {conv2d_f32_fma_k256_implicit_12x32_avx512, 32};
 }
 #endif
@@ -70,6 +73,7 @@ void fill_neon(KernelTable* t) {
   t->gemm_packed_narrow = {gemm_f32_fma_k256_packed_12x8_neon, 8};
   t->softmax_rows = softmax_rows_neon;
   t->softmax_exp_rows = softmax_exp_f32_fma_lanes16_neon;
+  t->attention_fused = {attention_f32_fused_softmax_exp_4rows_neon, 4};
   t->conv_implicit = {conv2d_f32_fma_k256_implicit_6x16_neon, 16};
 }
 #endif

@@ -18,6 +18,7 @@
 #include <cstdint>
 
 #include "common/status.h"
+#include "kernels/attention/fused_attention.h"
 #include "kernels/attention/softmax.h"
 #include "kernels/attention/softmax_exp.h"
 #include "kernels/attention/rotary.h"
@@ -50,6 +51,9 @@ struct KernelTable {
   LayerNormFn layernorm = nullptr;
   SoftmaxFn softmax_rows = nullptr;
   SoftmaxExpFn softmax_exp_rows = nullptr;  // the head's attention (softmax_exp.h)
+  // The head's attention in one pass, the same bits as the unfused
+  // softmax_exp path (fused_attention.h).
+  FusedAttention attention_fused;
   RotaryFn rotary_apply = nullptr;
   BilinearFn bilinear_resize = nullptr;
 };

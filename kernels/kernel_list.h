@@ -40,6 +40,21 @@
 #endif
 #define I2A_SOFTMAX_EXP_KERNELS(X) \
   X(softmax_exp, softmax_exp_f32_fma_lanes16_scalar, ::i2a::kernels::Isa::kScalar) I2A_SOFTMAX_EXP_ISA_KERNELS(X)
+// Fused attention of one head (attention/fused_attention.h), the same bits
+// as the scalar reference: X(family, function, isa, rows per tile).
+#if defined(__x86_64__)
+#define I2A_FUSED_ATTENTION_ISA_KERNELS(X)                                                          \
+  X(attention_fused, attention_f32_fused_softmax_exp_8rows_avx2, ::i2a::kernels::Isa::kAvx2, 8)     \
+  X(attention_fused, attention_f32_fused_softmax_exp_16rows_avx512, ::i2a::kernels::Isa::kAvx512, 16)
+#elif defined(__aarch64__)
+#define I2A_FUSED_ATTENTION_ISA_KERNELS(X) \
+  X(attention_fused, attention_f32_fused_softmax_exp_4rows_neon, ::i2a::kernels::Isa::kNeon, 4)
+#else
+#define I2A_FUSED_ATTENTION_ISA_KERNELS(X)
+#endif
+#define I2A_FUSED_ATTENTION_KERNELS(X)                                                          \
+  X(attention_fused, attention_f32_fused_softmax_exp_1row_scalar, ::i2a::kernels::Isa::kScalar, 1) \
+  I2A_FUSED_ATTENTION_ISA_KERNELS(X)
 #define I2A_ROTARY_KERNELS(X) X(rotary, rotary_apply_scalar, ::i2a::kernels::Isa::kScalar)
 #define I2A_BILINEAR_KERNELS(X) X(bilinear, bilinear_resize_scalar, ::i2a::kernels::Isa::kScalar)
 

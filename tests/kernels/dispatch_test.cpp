@@ -21,6 +21,7 @@ TEST(Dispatch, ScalarTableIsComplete) {
   EXPECT_NE(t.layernorm, nullptr);
   EXPECT_NE(t.softmax_rows, nullptr);
   EXPECT_NE(t.rotary_apply, nullptr);
+  EXPECT_NE(t.attention_fused.fn, nullptr);
   EXPECT_NE(t.bilinear_resize, nullptr);
 }
 
