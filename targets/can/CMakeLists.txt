@@ -19,6 +19,7 @@ add_library(i2a_target_can STATIC
   can_arm_model.cpp
   can_robot_target.cpp
   arm_bus.cpp
+  can_bus_target.cpp
 )
 target_include_directories(i2a_target_can PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(i2a_target_can

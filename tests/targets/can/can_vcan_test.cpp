@@ -35,9 +35,11 @@
 
 #include "control/chunk_planner.h"
 #include "control/control_loop.h"
+#include "control/joint_move.h"
 #include "control/monotonic_pacer.h"
 #include "targets/can/arm_bus.h"
 #include "targets/can/can_arm.h"
+#include "targets/can/can_bus_target.h"
 #include "targets/can/can_robot_target.h"
 #include "targets/can/socketpair_transport.h"
 #include "tests/targets/can/sim_motors_process.h"
@@ -502,6 +504,47 @@ TEST(CanVcan, PacedControlLoopTiming) {
 // ends with the communication error, and a monitor socket (drained on the
 // motors' vCPU) hears the zero-velocity command and then the disable frame
 // as the last two frames to every motor.
+// What `i2a move --target can` runs: the config's bus opened and checked
+// (CanBusTarget: libsocketcan state, the raw socket, the motors enabled),
+// then one joint motion through control::run_joint_move (ChunkPlanner +
+// ControlLoop on the real-time thread, paced at 1 kHz) to a goal.
+TEST(CanVcan, JointMoveOnTheOpenedBusTarget) {
+  SKIP_WITHOUT_SIM();
+  const ArmConfig c = vm_config();
+  testing::SimMotorsProcess sim("");
+  ASSERT_TRUE(sim.ready());
+  control::MonotonicPacer pacer;
+  CanBusTargetOptions open_options;
+  open_options.pacer = &pacer;
+  open_options.max_missed_ticks = 1000000;  // under TCG most periods are missed (counted, printed)
+  auto opened = CanBusTarget::open(c, open_options);
+  ASSERT_TRUE(opened.is_ok()) << opened.status().message();
+  CanRobotTarget& target = opened.value()->target();
+  targets::RobotState s;
+  ASSERT_EQ(target.read_once(&s), targets::TargetError::kNone);
+  control::JointMoveOptions options;
+  options.goal = s.q;
+  options.goal[0] += 0.25;
+  options.goal[3] += 0.2;
+  options.rt = control::RtMode::kOff;
+  options.pacer = &pacer;
+  options.timeout_s = 60.0;  // a starved emulator meets few periods; the clock waits with the motors
+  const control::JointMoveReport r = control::run_joint_move(target, options);
+  double off = 0.0;
+  for (int j = 0; j < robot::kArmDof; ++j) off = std::max(off, std::fabs(r.final_q[j] - options.goal[j]));
+  std::printf("I2A-VM-BENCH joint move on the opened bus target: %lld ticks, %lld missed, %lld rate-limited, "
+              "measured %.4f rad off the goal at the end\n",
+              static_cast<long long>(r.ticks), static_cast<long long>(r.missed_ticks),
+              static_cast<long long>(r.limit_interventions), off);
+  ASSERT_TRUE(r.status.is_ok()) << r.status.message() << " (" << target.last_fault().message.data() << ")";
+  EXPECT_EQ(r.error, targets::TargetError::kNone);
+  EXPECT_EQ(r.limit_interventions, 0);
+  EXPECT_EQ(r.brakes, 0);
+  EXPECT_LT(off, 0.05) << "the motors settle on their PD gains";
+  EXPECT_EQ(target.last_fault().kind, BusFaultKind::kNone);
+  target.shut_down();
+}
+
 TEST(CanVcan, PacedControlLoopFaultEndsInSafeStop) {
   SKIP_WITHOUT_SIM();
   const ArmConfig c = loop_config();
