@@ -8,6 +8,7 @@
 #include <memory>
 #include <thread>
 
+#include "common/build_id.h"
 #include "control/chunk_planner.h"
 #include "control/control_loop.h"
 #include "control/monotonic_pacer.h"
@@ -251,6 +252,7 @@ Result<EpisodeResult> run_episode(Policy* policy, const EpisodeOptions& options,
   er.initial_opening = robot::kMaxGripperOpening;
   er.period_ns = options.period_ns;
   er.goal_view_size = goal_view.size();
+  er.recorded_by = build_id();
 
   // The 1 kHz side: loop, capture (world stepping, tick buffer), simulator.
   auto loop = std::make_unique<control::ControlLoop>(loop_config);

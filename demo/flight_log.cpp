@@ -76,6 +76,7 @@ void encode(Out& o, const EpisodeRecord& e) {
   o.put(e.initial_opening);
   o.put(e.period_ns);
   o.put(e.goal_view_size);
+  o.str(e.recorded_by);
 }
 
 void encode(Out& o, const InferenceRecord& r) {
@@ -239,7 +240,7 @@ class In {
   Status status_;
 };
 
-void decode(In& in, EpisodeRecord* e) {
+void decode(In& in, EpisodeRecord* e, uint32_t version) {
   in.str(&e->scene_source, "scene_source");
   in.get(&e->scene_seed, "scene_seed");
   in.get(&e->scene_index, "scene_index");
@@ -259,6 +260,7 @@ void decode(In& in, EpisodeRecord* e) {
   if (in.get(&e->goal_view_size, "goal_view_size") && (e->goal_view_size < 8 || e->goal_view_size > 2048)) {
     in.fail("goal_view_size", "is " + std::to_string(e->goal_view_size) + ", expected 8..2048");
   }
+  if (version >= 2) in.str(&e->recorded_by, "recorded_by");
   if (in.ok() && (e->threads < 1 || e->threads > 2)) in.fail("threads", "is " + std::to_string(e->threads) + ", expected 1 or 2");
   if (in.ok() && (e->robot_model < 0 || e->robot_model > 1)) in.fail("robot_model", "is " + std::to_string(e->robot_model) + ", expected 0 (panda) or 1 (fr3)");
   if (in.ok() && (e->lead_ticks < 1 || e->lead_ticks > 100000)) in.fail("lead_ticks", "is " + std::to_string(e->lead_ticks) + ", expected 1..100000");
@@ -449,10 +451,12 @@ Result<FlightLog> parse_flight_log(std::span<const uint8_t> b) {
   std::memcpy(&version, b.data() + 8, 4);
   std::memcpy(&bom, b.data() + 12, 4);
   if (bom != kByteOrderMark) return Status::error("flight log: byte-order mark is not 0x01020304 (written on another byte order, or corrupt)");
-  if (version != kFlightLogVersion) {
-    return Status::error("flight log: version " + std::to_string(version) + " not supported (this build reads " + std::to_string(kFlightLogVersion) + ")");
+  if (version < kOldestFlightLogVersion || version > kFlightLogVersion) {
+    return Status::error("flight log: version " + std::to_string(version) + " not supported (this build reads " +
+                         std::to_string(kOldestFlightLogVersion) + " to " + std::to_string(kFlightLogVersion) + ")");
   }
   FlightLog log;
+  log.version = version;
   size_t pos = kFileHeader;
   int64_t index = 0;
   bool have_episode = false, have_end = false;
@@ -482,7 +486,7 @@ Result<FlightLog> parse_flight_log(std::span<const uint8_t> b) {
     if (last_type == 5 && type >= 2 && type <= 4) return Status::error(named + ": after the tick records");
     In in(payload, named);
     switch (static_cast<RecordType>(type)) {
-      case RecordType::kEpisode: decode(in, &log.episode); have_episode = true; break;
+      case RecordType::kEpisode: decode(in, &log.episode, version); have_episode = true; break;
       case RecordType::kInference: decode(in, &log.inferences.emplace_back()); break;
       case RecordType::kCheck: decode(in, &log.checks.emplace_back()); break;
       case RecordType::kChunk: decode(in, &log.chunks.emplace_back()); break;

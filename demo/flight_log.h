@@ -3,7 +3,7 @@
 // after the episode; the 1 kHz side only fills preallocated buffers
 // (demo/tick_capture.h).
 //
-// Format (little-endian, version 1; docs/demo.md):
+// Format (little-endian, version 2; version 1 logs are still read; docs/demo.md):
 //   file    = magic "I2AFLOG\0" (8 bytes) | u32 version | u32 byte-order mark 0x01020304 | record*
 //   record  = u32 type | u32 zero | u64 payload size | payload | u64 XXH64(type, zero, size, payload)
 //   types   = 1 episode (first, once) | 2 inference | 3 check | 4 chunk | 5 ticks | 6 end (last, once)
@@ -27,7 +27,8 @@
 
 namespace i2a::demo {
 
-inline constexpr uint32_t kFlightLogVersion = 1;
+inline constexpr uint32_t kFlightLogVersion = 2;  // written; 1 and 2 are read
+inline constexpr uint32_t kOldestFlightLogVersion = 1;
 
 enum class RecordType : uint32_t { kEpisode = 1, kInference = 2, kCheck = 3, kChunk = 4, kTicks = 5, kEnd = 6 };
 const char* record_type_name(uint32_t type);
@@ -47,6 +48,10 @@ struct EpisodeRecord {
   double initial_opening = 0.0;
   int64_t period_ns = 1000000;     // the pacer's period (1 kHz, or faster in simulated-time tests)
   int32_t goal_view_size = 256;    // the goal stage's initial view (the oracle's plan is rebuilt from it)
+  // Version 2: the build that recorded it (common/build_id.h); "" in a
+  // version 1 log. Another build may compute other bits (new kernels, a
+  // changed contract): replay says so when the bits differ.
+  std::string recorded_by;
 };
 
 // One inference: its inputs exactly as the engine read them, its seed, its
@@ -121,6 +126,7 @@ struct EndRecord {
 };
 
 struct FlightLog {
+  uint32_t version = kFlightLogVersion;  // of the file read; encode writes kFlightLogVersion
   EpisodeRecord episode;
   std::vector<InferenceRecord> inferences;
   std::vector<CheckRecord> checks;

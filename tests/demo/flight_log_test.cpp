@@ -74,6 +74,48 @@ TEST(FlightLog, RoundTripKeepsEveryField) {
   EXPECT_EQ(encode_flight_log(r.value(), 3), bytes);
 }
 
+TEST(FlightLog, RecordsTheBuildThatWroteIt) {
+  FlightLog log = small_log();
+  log.episode.recorded_by = "0.1.0+1a2b3c4d5e6f";
+  const std::vector<uint8_t> bytes = encode_flight_log(log);
+  uint32_t version = 0;
+  std::memcpy(&version, bytes.data() + 8, 4);
+  EXPECT_EQ(version, 2u);
+  Result<FlightLog> r = parse_flight_log(bytes);
+  ASSERT_TRUE(r.is_ok()) << r.status().message();
+  EXPECT_EQ(r.value().version, 2u);
+  EXPECT_EQ(r.value().episode.recorded_by, "0.1.0+1a2b3c4d5e6f");
+}
+
+// A version 1 log (no recorded_by) is still read: the same file as version
+// 2 with an empty recorded_by, less that string's 8-byte length, version 1.
+TEST(FlightLog, AVersionOneLogIsStillRead) {
+  const FlightLog log = small_log();  // recorded_by ""
+  std::vector<uint8_t> b = encode_flight_log(log);
+  uint64_t size = 0;
+  std::memcpy(&size, b.data() + 16 + 8, 8);
+  const size_t empty_string_at = 16 + 16 + static_cast<size_t>(size) - 8;
+  uint64_t length = 1;
+  std::memcpy(&length, b.data() + empty_string_at, 8);
+  ASSERT_EQ(length, 0u) << "the episode payload ends with recorded_by";
+  b.erase(b.begin() + static_cast<std::ptrdiff_t>(empty_string_at), b.begin() + static_cast<std::ptrdiff_t>(empty_string_at) + 8);
+  size -= 8;
+  std::memcpy(b.data() + 16 + 8, &size, 8);
+  reseal(&b, 16);
+  const uint32_t one = 1;
+  std::memcpy(b.data() + 8, &one, 4);
+  Result<FlightLog> r = parse_flight_log(b);
+  ASSERT_TRUE(r.is_ok()) << r.status().message();
+  EXPECT_EQ(r.value().version, 1u);
+  EXPECT_EQ(r.value().episode.recorded_by, "");
+  EXPECT_EQ(r.value().episode.scene_seed, 1000u);
+  EXPECT_EQ(r.value().ticks.size(), 10u);
+  // The same bytes called version 2 miss recorded_by: a named error.
+  const uint32_t two = 2;
+  std::memcpy(b.data() + 8, &two, 4);
+  EXPECT_NE(error_of(b).find("recorded_by"), std::string::npos) << error_of(b);
+}
+
 TEST(FlightLog, EveryCorruptionHasItsNamedError) {
   const std::vector<uint8_t> good = encode_flight_log(small_log());
   {
@@ -84,7 +126,7 @@ TEST(FlightLog, EveryCorruptionHasItsNamedError) {
   {
     auto b = good;
     b[8] = 9;
-    EXPECT_NE(error_of(b).find("version 9 not supported"), std::string::npos) << error_of(b);
+    EXPECT_NE(error_of(b).find("version 9 not supported (this build reads 1 to 2)"), std::string::npos) << error_of(b);
   }
   {
     auto b = good;

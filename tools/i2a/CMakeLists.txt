@@ -5,7 +5,7 @@ add_executable(i2a
   synth_command.cpp
   infer_command.cpp)
 target_include_directories(i2a PRIVATE ${PROJECT_SOURCE_DIR})
-target_link_libraries(i2a PRIVATE i2a_runtime i2a_model_format i2a_common i2a_warnings)
+target_link_libraries(i2a PRIVATE i2a_runtime i2a_model_format i2a_common i2a_build_id i2a_warnings)
 set_target_properties(i2a PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
 
 # Imagined-goal stage commands (goal/).

@@ -1,6 +1,7 @@
 #include <cstdio>
 #include <cstring>
 
+#include "common/build_id.h"
 #include "tools/i2a/commands.h"
 
 namespace {
@@ -26,7 +27,7 @@ constexpr Command kCommands[] = {
 };
 
 void usage() {
-  std::fprintf(stderr, "usage: i2a COMMAND [ARGS]\n\ncommands:\n");
+  std::fprintf(stderr, "usage: i2a COMMAND [ARGS] | i2a --version\n\ncommands:\n");
   for (const Command& c : kCommands) std::fprintf(stderr, "  %-10s %s\n", c.name, c.summary);
 }
 
@@ -36,6 +37,10 @@ int main(int argc, char** argv) {
   if (argc < 2 || std::strcmp(argv[1], "--help") == 0 || std::strcmp(argv[1], "-h") == 0) {
     usage();
     return argc < 2 ? 2 : 0;
+  }
+  if (std::strcmp(argv[1], "--version") == 0) {
+    std::printf("i2a %s\n", i2a::build_id());
+    return 0;
   }
   for (const Command& c : kCommands) {
     if (std::strcmp(argv[1], c.name) == 0) return c.main(argc - 1, argv + 1);

@@ -5,10 +5,14 @@
 // loop in simulated time with the recorded timing, and checks bit for bit
 // that the chunks and the commands are the same. Exit 0 when every record
 // matches; 1 naming the first record that differs, or on a log the parser
-// rejects (the message names the record and field); 2 on bad usage.
+// rejects (the message names the record and field); 2 on bad usage. A
+// mismatch of a log that another build recorded says so: new kernels or a
+// changed numerics contract compute other bits, which is not a fault of the
+// log or of the robot side.
 #include <cstdio>
 #include <string>
 
+#include "common/build_id.h"
 #include "demo/flight_log.h"
 #include "demo/replay.h"
 #include "tools/i2a/commands.h"
@@ -45,6 +49,12 @@ int replay_main(int argc, char** argv) {
   const demo::ReplayReport& rep = r.value();
   if (!rep.match) {
     std::printf("i2a replay: %s: MISMATCH: %s\n", log_path.c_str(), rep.first_mismatch.c_str());
+    const std::string& by = log.value().episode.recorded_by;
+    if (by != build_id()) {
+      std::printf("i2a replay: note: the log was recorded by %s, this is i2a %s: another build may compute other bits\n",
+                  by.empty() ? "an i2a build older than flight log version 2 (no build id)" : ("i2a " + by).c_str(),
+                  build_id());
+    }
     return 1;
   }
   std::printf("i2a replay: %s: every record matches (%d inferences, %d checks, %d chunks, %lld ticks)\n", log_path.c_str(), rep.inferences,
