@@ -2,6 +2,8 @@
 
 #include <cmath>
 
+#include "kernels/attention/fused_attention.h"
+
 namespace i2a::runtime {
 
 float query_scaling(int64_t head_dim) {
@@ -75,6 +77,62 @@ void parallel_layer(const OpContext& ctx, int64_t heads, int64_t f, const Parall
     add(seq1, sc.a, t * f, sc.a);
     layernorm(ctx, w.norm122, sc.a, t, f, seq1);
   }
+}
+
+bool layer_split_applies(const OpContext& ctx, int64_t heads, int64_t f) {
+  return ctx.fused_attention && ctx.softmax == AttentionSoftmax::kDeferred && ctx.pool != nullptr &&
+         ctx.pool->threads() == 2 && f / heads <= kernels::kFusedAttentionMaxHeadDim;
+}
+
+void self_attention_ffw_layer_split(const OpContext& ctx, int64_t heads, int64_t f, const AttnLayerW& wa,
+                                    const FfwLayerW& wf, float* x, int64_t rows, int64_t t_out,
+                                    const float* mod_attn, const float* mod_ffw, RotaryCodes codes,
+                                    const LayerScratch& sc) {
+  const kernels::KernelTable& kt = *ctx.k;
+  OpContext one = ctx;  // each part's ops on its own thread
+  one.pool = nullptr;
+  const int64_t hd = f / heads;
+  const float scaling = query_scaling(hd);
+  auto project = [&](int part, int parts) {
+    const int64_t q0 = t_out * part / parts, q1 = t_out * (part + 1) / parts;
+    const int64_t k0 = rows * part / parts, k1 = rows * (part + 1) / parts;
+    if (q1 > q0) {
+      const float* q_in = x + q0 * f;
+      if (wa.adaln && mod_attn != nullptr) {
+        adaln_apply(x + q0 * f, q1 - q0, f, mod_attn, sc.qin + q0 * f);
+        q_in = sc.qin + q0 * f;
+      }
+      linear(one, wa.mha.q, q_in, f, q1 - q0, sc.q + q0 * f, f);
+      scale_rows(sc.q + q0 * f, q1 - q0, f, f, scaling);
+      if (codes.cos != nullptr) kt.rotary_apply(sc.q, f, f, codes.cos, codes.sin, q0, q1);
+    }
+    if (k1 > k0) {
+      linear(one, wa.mha.kv, x + k0 * f, f, k1 - k0, sc.kv + k0 * 2 * f, 2 * f);
+      if (codes.cos != nullptr) kt.rotary_apply(sc.kv, f, 2 * f, codes.cos, codes.sin, k0, k1);
+    }
+  };
+  ctx.pool->run(project);
+  auto finish = [&](int part, int parts) {
+    const int64_t q0 = t_out * part / parts, q1 = t_out * (part + 1) / parts, n = q1 - q0;
+    if (n == 0) return;
+    float* xr = x + q0 * f;
+    float* a = sc.a + q0 * f;
+    fused_attention_rows(kt, 0, heads, hd, q0, q1, rows, sc.q, f, sc.kv, 2 * f, sc.kv + f, 2 * f, sc.o, f,
+                         sc.attn.scores[part]);
+    linear(one, wa.mha.out, sc.o + q0 * f, f, n, a, f);
+    add(xr, a, n * f, a);
+    layernorm(one, wa.norm, a, n, f, xr);
+    const float* xin = xr;
+    if (wf.adaln && mod_ffw != nullptr) {
+      adaln_apply(xr, n, f, mod_ffw, sc.qin + q0 * f);
+      xin = sc.qin + q0 * f;
+    }
+    linear(one, wf.linear1, xin, f, n, sc.hid + q0 * f, f, /*relu=*/true);
+    linear(one, wf.linear2, sc.hid + q0 * f, f, n, a, f);
+    add(xin, a, n * f, a);
+    layernorm(one, wf.norm, a, n, f, xr);
+  };
+  ctx.pool->run(finish);
 }
 
 }  // namespace i2a::runtime

@@ -48,6 +48,23 @@ void parallel_layer(const OpContext& ctx, int64_t heads, int64_t f, const Parall
                     int64_t t, const float* seq2, int64_t s, const float* sem_pos, const float* kv_pre,
                     const LayerScratch& scratch);
 
+// A self-attention layer (queries, keys and values from x, `rows` tokens,
+// the first t_out outputs computed) and the feed-forward layer after it, as
+// cross_attention_layer(x, value = x) then ffw_layer on t_out rows do, for
+// two threads in two handoffs instead of one per op: (1) each part projects
+// its share of the query rows and of the key / value rows; (2) each part
+// runs the attention (fused kernel), output projection, residual,
+// LayerNorm and the whole feed-forward layer on its share of the query
+// rows, all of it row-local once the keys and values exist. Each element is
+// computed by the op-by-op path's operations, so the bits are the same.
+// mod_attn / mod_ffw: the two layers' AdaLN modulations (2F each) or null.
+// Only where layer_split_applies().
+bool layer_split_applies(const OpContext& ctx, int64_t heads, int64_t f);
+void self_attention_ffw_layer_split(const OpContext& ctx, int64_t heads, int64_t f, const AttnLayerW& wa,
+                                    const FfwLayerW& wf, float* x, int64_t rows, int64_t t_out,
+                                    const float* mod_attn, const float* mod_ffw, RotaryCodes codes,
+                                    const LayerScratch& scratch);
+
 // [k | v] (s x 2F) of `value` with rotary on k (codes may be null).
 void project_kv(const OpContext& ctx, int64_t f, const MhaW& w, const float* value, int64_t s,
                 RotaryCodes k_codes, float* kv);

@@ -16,12 +16,23 @@ LayerScratch head_scratch(const EngineCore& core) {
 
 // Self-attention module over `rows` tokens in place; the last layer computes
 // only the first `last_rows` outputs (the only ones read afterwards).
+// With two threads and a second modulation buffer (mod2), each layer with
+// its feed-forward layer runs as two handoffs (self_attention_ffw_layer_split:
+// the same bits) instead of one per op.
 void self_attention_module(const EngineCore& core, const OpContext& ctx, const AttnModuleW& m, float* x,
-                           int64_t rows, int64_t last_rows, RotaryCodes codes, const LayerScratch& sc, float* mod) {
+                           int64_t rows, int64_t last_rows, RotaryCodes codes, const LayerScratch& sc, float* mod,
+                           float* mod2 = nullptr) {
   const Dims& d = core.d;
   const Buffers& buf = core.buf;
+  const bool split = mod2 != nullptr && layer_split_applies(ctx, d.heads, d.F);
   for (size_t i = 0; i < m.attn.size(); ++i) {
     const int64_t out_rows = i + 1 == m.attn.size() ? last_rows : rows;
+    if (split) {
+      linear(ctx, m.attn[i].modulation, buf.silu_t, d.F, 1, mod, 2 * d.F);
+      linear(ctx, m.ffw[i].modulation, buf.silu_t, d.F, 1, mod2, 2 * d.F);
+      self_attention_ffw_layer_split(ctx, d.heads, d.F, m.attn[i], m.ffw[i], x, rows, out_rows, mod, mod2, codes, sc);
+      continue;
+    }
     linear(ctx, m.attn[i].modulation, buf.silu_t, d.F, 1, mod, 2 * d.F);
     cross_attention_layer(ctx, d.heads, d.F, m.attn[i], x, out_rows, x, rows, mod, codes, codes, nullptr, x, sc);
     linear(ctx, m.ffw[i].modulation, buf.silu_t, d.F, 1, mod, 2 * d.F);
@@ -68,6 +79,7 @@ void run_head(EngineCore& core, int64_t b, int64_t L, int64_t t) {
   const ModelWeights& w = core.w;
   OpContext ctx = core.ctx(Precision::kFmaK256);
   if (!core.options.reference_head_softmax) ctx.softmax = AttentionSoftmax::kDeferred;
+  ctx.fused_attention = !core.options.reference_attention;
   const LayerScratch sc = head_scratch(core);
   const int64_t F = d.F;
   const int64_t S = L + d.nfps;
@@ -113,7 +125,8 @@ void run_head(EngineCore& core, int64_t b, int64_t L, int64_t t) {
   std::memcpy(buf.feats, buf.traj, static_cast<size_t>(L * F) * sizeof(float));
   std::memcpy(buf.feats + L * F, buf.fps_feats + b * d.nfps * F, static_cast<size_t>(d.nfps * F) * sizeof(float));
   const RotaryCodes codes{sa_cos, sa_sin};
-  self_attention_module(core, ctx, w.self_attn, buf.feats, S, S, codes, sc, buf.mod);
+  // buf.mod2 (two threads only) is the position branch's, free until step 7.
+  self_attention_module(core, ctx, w.self_attn, buf.feats, S, S, codes, sc, buf.mod, buf.mod2);
 
   // 7. The two output branches (rotation on a copy: the position branch
   // consumes feats). With two threads each branch runs whole on one core

@@ -37,7 +37,8 @@ kernels::GemmFn gemm_for(const kernels::KernelTable& k, Precision p) {
 AttentionScratchSize attention_scratch_size(const kernels::KernelTable& k, int64_t head_dim, int64_t max_keys,
                                             int64_t max_scores, int64_t max_queries) {
   return {kernels::packed_b_floats(head_dim, max_keys, k.gemm_packed.nr),
-          kernels::packed_b_floats(max_keys, head_dim, k.gemm_packed_narrow.nr), max_scores + max_queries};
+          kernels::packed_b_floats(max_keys, head_dim, k.gemm_packed_narrow.nr),
+          std::max(max_scores + max_queries, kernels::fused_attention_scratch_floats(max_keys))};
 }
 
 void packed_gemm(const OpContext& ctx, const kernels::PackedGemm& kernel, const kernels::PackedGemmArgs& g) {
@@ -197,6 +198,48 @@ void pack_heads_kv(const OpContext& ctx, int64_t heads, int64_t s, int64_t f, co
   }
 }
 
+void fused_attention_rows(const kernels::KernelTable& kt, int64_t h0, int64_t h1, int64_t hd, int64_t r0, int64_t r1,
+                          int64_t s, const float* q, int64_t ldq, const float* k, int64_t ldk, const float* v,
+                          int64_t ldv, float* out, int64_t ldo, float* scratch) {
+  for (int64_t h = h0; h < h1; ++h) {
+    kernels::FusedAttentionArgs a;
+    a.rows = r1;
+    a.keys = s;
+    a.head_dim = hd;
+    a.q = q + h * hd;
+    a.ldq = ldq;
+    a.k = k + h * hd;
+    a.ldk = ldk;
+    a.v = v + h * hd;
+    a.ldv = ldv;
+    a.out = out + h * hd;
+    a.ldo = ldo;
+    kt.attention_fused.fn(a, r0, r1, scratch);
+  }
+}
+
+namespace {
+
+// attention() on the fused path: per head, the fused kernel over all query
+// rows; heads split between the threads as on the GEMM path.
+void fused_attention(const OpContext& ctx, int64_t heads, int64_t t, int64_t s, int64_t hd, const float* q,
+                     int64_t ldq, const float* k, int64_t ldk, const float* v, int64_t ldv, float* out, int64_t ldo,
+                     const AttentionScratch& scratch) {
+  auto one_head = [&](int64_t h, int slot) {
+    fused_attention_rows(*ctx.k, h, h + 1, hd, 0, t, s, q, ldq, k, ldk, v, ldv, out, ldo, scratch.scores[slot]);
+  };
+  if (ctx.pool == nullptr || ctx.pool->threads() == 1 || t * s * hd * heads < kParallelMacs) {
+    for (int64_t h = 0; h < heads; ++h) one_head(h, 0);
+    return;
+  }
+  auto task = [&](int part, int parts) {
+    for (int64_t h = part; h < heads; h += parts) one_head(h, part);
+  };
+  ctx.pool->run(task);
+}
+
+}  // namespace
+
 void attention(const OpContext& ctx, int64_t heads, int64_t t, int64_t s, int64_t f, const float* q,
                int64_t ldq, const float* k, int64_t ldk, const float* v, int64_t ldv, float* out,
                const AttentionScratch& scratch, const PackedHeadsKV* packed) {
@@ -205,6 +248,11 @@ void attention(const OpContext& ctx, int64_t heads, int64_t t, int64_t s, int64_
   // head's keys / values packed once per call; the same per-element
   // arithmetic as the unpacked fma_k256 GEMM.
   const int64_t hd = f / heads;
+  if (ctx.fused_attention && ctx.softmax == AttentionSoftmax::kDeferred && packed == nullptr &&
+      hd <= kernels::kFusedAttentionMaxHeadDim) {
+    fused_attention(ctx, heads, t, s, hd, q, ldq, k, ldk, v, ldv, out, f, scratch);
+    return;
+  }
   const kernels::PackedGemm& wide = ctx.k->gemm_packed;
   const kernels::PackedGemm& narrow = ctx.k->gemm_packed_narrow;
   auto one_head = [&](int64_t h, int slot) {

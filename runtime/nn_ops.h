@@ -32,6 +32,12 @@ struct OpContext {
   WorkerPool* pool = nullptr;
   Precision precision = Precision::kF32;
   AttentionSoftmax softmax = AttentionSoftmax::kNormalised;
+  // With kDeferred: attention() runs each head through the table's fused
+  // kernel (fused_attention.h: scores, softmax and values in one pass over a
+  // tile of query rows, keys and values read in place) instead of the two
+  // packed GEMMs around softmax_exp_rows. The same bits either way; only
+  // for head dims up to 16 and unpacked keys / values (else the GEMM path).
+  bool fused_attention = false;
 };
 
 // Per-thread scratch of attention(): sized by attention_scratch_size().
@@ -39,6 +45,7 @@ struct AttentionScratch {
   float* kt[2] = {nullptr, nullptr};      // one head's keys, packed (panels over keys)
   float* vpad[2] = {nullptr, nullptr};    // one head's values, packed (narrow panels)
   float* scores[2] = {nullptr, nullptr};  // max_queries x max_keys, then max_queries 1/sum values
+                                          // (the fused kernel's scratch on the fused path)
 };
 struct AttentionScratchSize {
   int64_t kt, vpad, scores;  // floats per thread
@@ -89,6 +96,14 @@ void pack_heads_kv(const OpContext& ctx, int64_t heads, int64_t s, int64_t f, co
 void attention(const OpContext& ctx, int64_t heads, int64_t t, int64_t s, int64_t f, const float* q,
                int64_t ldq, const float* k, int64_t ldk, const float* v, int64_t ldv, float* out,
                const AttentionScratch& scratch, const PackedHeadsKV* packed = nullptr);
+
+// Heads [h0, h1) of attention() on the fused path (OpContext::fused_attention),
+// query rows [r0, r1) only, on the calling thread; scratch:
+// kernels::fused_attention_scratch_floats(s) floats. Any split of heads or
+// rows gives the same bits.
+void fused_attention_rows(const kernels::KernelTable& kt, int64_t h0, int64_t h1, int64_t hd, int64_t r0, int64_t r1,
+                          int64_t s, const float* q, int64_t ldq, const float* k, int64_t ldk, const float* v,
+                          int64_t ldv, float* out, int64_t ldo, float* scratch);
 
 // In-place rotary on rows x f (row stride ld) with per-row cos/sin (stride f).
 void rotary(const OpContext& ctx, float* x, int64_t rows, int64_t f, int64_t ld, const float* cos,

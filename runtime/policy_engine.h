@@ -45,6 +45,11 @@ struct EngineOptions {
   // about half the instructions); true = the encoder's softmax.h (double
   // sum, normalised probabilities). docs/runtime.md §4 gives the deviations.
   bool reference_head_softmax = false;
+  // The head's attention with the default softmax: false = the fused kernel
+  // (kernels/attention/fused_attention.h, one pass per tile of query rows);
+  // true = per head two packed GEMMs around softmax_exp (the path before
+  // it). The same bits either way (tested); kept to measure against.
+  bool reference_attention = false;
 };
 
 struct ArenaReport {

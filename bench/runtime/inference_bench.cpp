@@ -1,5 +1,5 @@
 // bench_inference [--policy FILE | --config small|paper] [--runs N] [--batch B] [--len L]
-//                 [--threads 1|2] [--reference-head-softmax]
+//                 [--threads 1|2] [--reference-head-softmax] [--reference-attention]
 //
 // Full inferences of a policy (default: the small config with seeded
 // synthetic weights, written to a temporary file) with 1 and 2 threads (or
@@ -9,7 +9,9 @@
 // 2-thread / 1-thread ratio measured in the same run. Outputs of the two
 // thread counts are compared bit for bit. --reference-head-softmax selects
 // EngineOptions::reference_head_softmax (the head's old softmax), so both
-// contracts can be timed alternately with one binary.
+// contracts can be timed alternately with one binary; --reference-attention
+// EngineOptions::reference_attention (the head's attention as two packed
+// GEMMs around the softmax instead of the fused kernel: the same bits).
 #include <algorithm>
 #include <cstdio>
 #include <cstdlib>
@@ -86,11 +88,13 @@ int main(int argc, char** argv) {
   int runs = 5;
   int64_t B = 1, L = 1;
   int only_threads = 0;
-  bool reference_head_softmax = false;
-  for (int i = 1; i < argc; ++i)
+  bool reference_head_softmax = false, reference_attention = false;
+  for (int i = 1; i < argc; ++i) {
     if (!std::strcmp(argv[i], "--reference-head-softmax")) reference_head_softmax = true;
+    if (!std::strcmp(argv[i], "--reference-attention")) reference_attention = true;
+  }
   for (int i = 1; i + 1 < argc; i += 2) {
-    if (!std::strcmp(argv[i], "--reference-head-softmax")) {
+    if (!std::strcmp(argv[i], "--reference-head-softmax") || !std::strcmp(argv[i], "--reference-attention")) {
       --i;
       continue;
     }
@@ -128,6 +132,7 @@ int main(int argc, char** argv) {
     o.max_batch = B;
     o.max_traj_len = L;
     o.reference_head_softmax = reference_head_softmax;
+    o.reference_attention = reference_attention;
     if (Status st = engine.value()->prepare(o); !st.is_ok()) {
       std::fprintf(stderr, "bench: %s\n", st.message().c_str());
       return 1;
@@ -151,9 +156,10 @@ int main(int argc, char** argv) {
       step.push_back(t.worst_step_ms);
     }
     median_total[threads] = percentile(total, 0.5);
-    std::printf("%s, B=%lld L=%lld, %d thread%s, %d runs, %s head softmax, arena %.1f MiB\n", policy.c_str(),
+    std::printf("%s, B=%lld L=%lld, %d thread%s, %d runs, %s head softmax, %s attention, arena %.1f MiB\n", policy.c_str(),
                 static_cast<long long>(B), static_cast<long long>(L), threads, threads > 1 ? "s" : "", runs,
                 reference_head_softmax ? "reference" : "deferred",
+                reference_head_softmax ? "packed-GEMM" : (reference_attention ? "packed-GEMM" : "fused"),
                 static_cast<double>(engine.value()->arena_report().total_bytes) / 1048576.0);
     std::printf("  inference   median %9.1f ms  p99 %9.1f  worst %9.1f\n", percentile(total, 0.5), percentile(total, 0.99),
                 percentile(total, 1.0));

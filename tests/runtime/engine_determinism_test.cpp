@@ -120,6 +120,37 @@ TEST(Determinism, EveryIsaGivesTheSameBits) {
   ASSERT_TRUE(kernels::init_kernels_for(kernels::best_isa()).is_ok());
 }
 
+// The head's fused attention (kernels/attention/fused_attention.h) is the
+// packed-GEMM path's arithmetic per element: the same bits on every ISA,
+// with 1 and 2 threads, B = 2 and L = 3 (query tiles of 3 and S rows).
+TEST(Determinism, FusedAttentionGivesThePackedGemmPathsBits) {
+  const auto config = tiny_config(true, true, 2, 20);
+  const std::string path = write_tiny_policy(config, 11, "det_fused");
+  const int64_t B = 2, L = 3;
+  auto inputs = make_inputs(config, B, L, 5);
+  for (kernels::Isa isa : {kernels::Isa::kScalar, kernels::Isa::kAvx2, kernels::Isa::kAvx512, kernels::Isa::kNeon}) {
+    if (!kernels::isa_supported(isa)) continue;
+    ASSERT_TRUE(kernels::init_kernels_for(isa).is_ok());
+    for (int threads : {1, 2}) {
+      std::vector<float> out[2];
+      for (int reference = 0; reference < 2; ++reference) {
+        auto e = Engine::load(path);
+        ASSERT_TRUE(e.is_ok()) << e.status().message();
+        EngineOptions o;
+        o.threads = threads;
+        o.max_batch = B;
+        o.max_traj_len = L;
+        o.reference_attention = reference == 1;
+        ASSERT_TRUE(e.value()->prepare(o).is_ok());
+        out[reference] = run(*e.value(), inputs->inputs, 9, B, L);
+      }
+      EXPECT_EQ(std::memcmp(out[0].data(), out[1].data(), out[0].size() * 4), 0)
+          << kernels::isa_name(isa) << ", " << threads << " thread(s): fused attention differs from the packed GEMMs";
+    }
+  }
+  ASSERT_TRUE(kernels::init_kernels_for(kernels::best_isa()).is_ok());
+}
+
 // --decisions: replaying the engine's own FPS picks changes no bit, other
 // picks change the result, and bad decisions are refused by name.
 TEST(Determinism, ReplayedFpsDecisions) {
