@@ -9,6 +9,7 @@ add_library(i2a_world STATIC
   front_camera.cpp
   renderer.cpp
   world_sim.cpp
+  compliant_grasp.cpp
   inverse_kinematics.cpp
   expert.cpp
   imagined_goal.cpp

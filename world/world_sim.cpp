@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "robot/franka_model.h"
+#include "world/compliant_grasp.h"
 
 namespace i2a::world {
 namespace {
@@ -40,6 +41,41 @@ std::string describe(const Failure& f) {
     case FailureKind::kHeldObject: return "held object hit object " + std::to_string(f.object) + at;
     case FailureKind::kHeldTable: return "held object hit the table" + at;
     case FailureKind::kFellOffTable: return "object " + std::to_string(f.object) + " fell off the table at step " + std::to_string(f.step);
+    default: break;
+  }
+  const std::string grasp = "grasp of object " + std::to_string(f.object) + " refused at step " + std::to_string(f.step) + ": ";
+  const std::string mm = std::to_string(f.depth * 1000.0) + " mm";
+  const std::string deg = std::to_string(f.depth * 180.0 / 3.14159265358979323846) + " deg";
+  switch (f.kind) {
+    case FailureKind::kGraspTurnTooLarge: return grasp + "a box face turned " + deg + " from the pads (at most 20 deg)";
+    case FailureKind::kGraspOnTop: return grasp + "the pads reach only " + mm + " down its side (at least 5 mm: they close on its top edge)";
+    case FailureKind::kGraspBesideThePads: return grasp + "it is beside the pads (" + mm + "; a cylinder's axis at most 11 mm off their centre line, a box face at least 5 mm on them)";
+    case FailureKind::kGraspTooWide: return grasp + "it is " + mm + " across the pads, wider than their opening";
+    case FailureKind::kGraspHandTilted: return grasp + "the hand is tilted " + deg + " from top-down (at most 15 deg)";
+    case FailureKind::kGraspPushTooFar: return grasp + "centring it would push it " + mm + " (at most 20 mm)";
+    case FailureKind::kGraspPushedIntoObject: return grasp + "centring it would push it " + mm + " into object " + std::to_string(f.other);
+    case FailureKind::kGraspPushedOffSupport: return grasp + "centring it would push it off what it stands on";
+    default: break;
+  }
+  return "?";
+}
+
+const char* failure_kind_name(FailureKind kind) {
+  switch (kind) {
+    case FailureKind::kNone: return "none";
+    case FailureKind::kRobotObject: return "robot-object contact";
+    case FailureKind::kRobotTable: return "robot-table contact";
+    case FailureKind::kHeldObject: return "held object hit an object";
+    case FailureKind::kHeldTable: return "held object hit the table";
+    case FailureKind::kFellOffTable: return "fell off the table";
+    case FailureKind::kGraspTurnTooLarge: return "grasp: turned too far";
+    case FailureKind::kGraspOnTop: return "grasp: pads on the top edge";
+    case FailureKind::kGraspBesideThePads: return "grasp: beside the pads";
+    case FailureKind::kGraspTooWide: return "grasp: too wide";
+    case FailureKind::kGraspHandTilted: return "grasp: hand tilted";
+    case FailureKind::kGraspPushTooFar: return "grasp: pushed too far";
+    case FailureKind::kGraspPushedIntoObject: return "grasp: pushed into an object";
+    case FailureKind::kGraspPushedOffSupport: return "grasp: pushed off its support";
   }
   return "?";
 }
@@ -149,13 +185,19 @@ void WorldSim::update_gripper(double target, double dt, GraspEvent* event) {
   if (target < opening_) {
     if (held_ >= 0) return;  // the fingers rest on the held object
     const double next = std::max(target, opening_ - stride);
+    // Rule 2: an object already centred and square to the pads is attached
+    // as it always was (the expert's grasps, bit for bit), others compliantly.
     if (try_grasp(next)) {
       *event = GraspEvent::kGrasped;
       return;
     }
     moving_ = next != opening_;
     opening_ = next;
-  } else if (target > opening_) {
+    return;
+  }
+  pushed_.fill(0.0);  // a close ends when the gripper stops or opens
+  refused_.fill(false);
+  if (target > opening_) {
     opening_ = std::min(target, opening_ + stride);
     moving_ = true;
     if (held_ >= 0 && opening_ > held_width_ + 0.001) {
@@ -165,33 +207,113 @@ void WorldSim::update_gripper(double target, double dt, GraspEvent* event) {
   }
 }
 
+std::optional<WorldSim::ExactGrasp> WorldSim::exact_grasp(int o, double next) const {
+  const Eigen::Isometry3d& hand = frames_.hand;
+  const V left = hand * V(0.0, 0.5 * opening_, robot::kTcpOffset), right = hand * V(0.0, -0.5 * opening_, robot::kTcpOffset);
+  const Object& obj = scene_.objects[o];
+  const Eigen::Isometry3d inv = obj.pose.inverse();
+  const V l = inv * left, r = inv * right;
+  // A pad touching the surface, or into it by less than half the contact
+  // tolerance (the arm follows its path to ~0.1 mm), still counts as outside.
+  const double touch = -0.5 * options_.contact_tolerance;
+  if (signed_distance(obj.shape, l) < touch || signed_distance(obj.shape, r) < touch) return std::nullopt;
+  const V d = r - l;  // t in [0, 1] spans the pads
+  const std::optional<RayHit> from_left = ray_hit(obj.shape, l, d);
+  const std::optional<RayHit> from_right = ray_hit(obj.shape, r, -d);
+  if (!from_left || !from_right || from_left->t >= 1.0 || from_right->t >= 1.0) return std::nullopt;
+  const double t_in = from_left->t, t_out = 1.0 - from_right->t;
+  const double chord = (t_out - t_in) * opening_;
+  if (chord <= 0.002 || next > chord + 1e-6) return std::nullopt;
+  // Both pads touch: the chord, and its middle along -y from the left pad.
+  return ExactGrasp{chord, -0.5 * opening_ + 0.5 * (t_in + t_out) * opening_};
+}
+
 bool WorldSim::try_grasp(double next) {
   const Eigen::Isometry3d& hand = frames_.hand;
-  const V y = hand.linear().col(1);
-  const V left = hand * V(0.0, 0.5 * opening_, robot::kTcpOffset), right = hand * V(0.0, -0.5 * opening_, robot::kTcpOffset);
+  const double touch = 0.5 * options_.contact_tolerance;
   for (int o = 0; o < scene_.object_count; ++o) {
-    const Object& obj = scene_.objects[o];
+    if (refused_[o]) continue;
+    const std::optional<ExactGrasp> exact = exact_grasp(o, next);
+    const PadStep s = close_pads(scene_.objects[o], hand, opening_, next, pushed_[o], options_.contact_tolerance);
+    // The exact rule when the pads' chord through the TCP is already the
+    // width the compliant rule would grip: centre the chord on the TCP.
+    const bool compliant_differs = (s.outcome == PadOutcome::kPush || s.outcome == PadOutcome::kAttach) && std::abs(s.width - (exact ? exact->chord : 0.0)) > touch;
+    if (exact && !compliant_differs) {
+      scene_.objects[o].pose.translation() += exact->mid * hand.linear().col(1);
+      opening_ = exact->chord;
+      held_width_ = exact->chord;
+      held_ = o;
+      held_in_hand_ = hand.inverse() * scene_.objects[o].pose;
+      return true;
+    }
+    if (s.outcome == PadOutcome::kNone) continue;
+    if (s.outcome == PadOutcome::kFail) {
+      static constexpr FailureKind kKinds[] = {FailureKind::kNone, FailureKind::kGraspTurnTooLarge, FailureKind::kGraspOnTop, FailureKind::kGraspBesideThePads,
+                                               FailureKind::kGraspTooWide, FailureKind::kGraspHandTilted, FailureKind::kGraspPushTooFar};
+      record(kKinds[static_cast<int>(s.failure)], -1, o, s.amount);
+      refused_[o] = true;
+      continue;
+    }
+    // The pads move it: not into another object, not off what it stands on.
+    int other = -1;
+    const double depth = deepest_overlap(o, s.pose, &other);
+    if (depth > options_.contact_tolerance) {
+      record(FailureKind::kGraspPushedIntoObject, -1, o, depth, other);
+      refused_[o] = true;
+      continue;
+    }
+    if (supported(o, scene_.objects[o].pose) && !supported(o, s.pose)) {
+      record(FailureKind::kGraspPushedOffSupport, -1, o, s.pushed);
+      refused_[o] = true;
+      continue;
+    }
+    scene_.objects[o].pose = s.pose;
+    pushed_[o] += s.pushed;
+    if (s.outcome == PadOutcome::kAttach) {
+      opening_ = s.width;
+      held_width_ = s.width;
+      held_ = o;
+      held_in_hand_ = hand.inverse() * s.pose;
+      return true;
+    }
+  }
+  return false;
+}
+
+double WorldSim::deepest_overlap(int o, const Eigen::Isometry3d& pose, int* other) {
+  const Object& moved = scene_.objects[o];
+  const size_t n = samples_[o].size();
+  for (size_t k = 0; k < n; ++k) scratch_[k] = pose * samples_[o][k];
+  const V centre = pose * V(0.0, 0.0, 0.5 * moved.shape.h);
+  const Eigen::Isometry3d inv_moved = pose.inverse();
+  double worst = 0.0;
+  for (int p = 0; p < scene_.object_count; ++p) {
+    if (p == o) continue;
+    const Object& obj = scene_.objects[p];
+    if ((object_centre(obj) - centre).norm() > obj.shape.bounding_radius() + moved.shape.bounding_radius()) continue;
     const Eigen::Isometry3d inv = obj.pose.inverse();
-    const V l = inv * left, r = inv * right;
-    // A pad touching the surface, or into it by less than half the contact
-    // tolerance (the arm follows its path to ~0.1 mm), still counts as outside.
-    const double touch = -0.5 * options_.contact_tolerance;
-    if (signed_distance(obj.shape, l) < touch || signed_distance(obj.shape, r) < touch) continue;
-    const V d = r - l;  // t in [0, 1] spans the pads
-    const std::optional<RayHit> from_left = ray_hit(obj.shape, l, d);
-    const std::optional<RayHit> from_right = ray_hit(obj.shape, r, -d);
-    if (!from_left || !from_right || from_left->t >= 1.0 || from_right->t >= 1.0) continue;
-    const double t_in = from_left->t, t_out = 1.0 - from_right->t;
-    const double chord = (t_out - t_in) * opening_;
-    if (chord <= 0.002 || next > chord + 1e-6) continue;
-    // Both pads touch: centre the chord on the TCP and attach.
-    const double mid = -0.5 * opening_ + 0.5 * (t_in + t_out) * opening_;  // along -y from the left pad
-    scene_.objects[o].pose.translation() += mid * y;
-    opening_ = chord;
-    held_width_ = chord;
-    held_ = o;
-    held_in_hand_ = hand.inverse() * scene_.objects[o].pose;
-    return true;
+    double deepest = 0.0;
+    for (size_t k = 0; k < n; ++k) deepest = std::max(deepest, -signed_distance(obj.shape, inv * scratch_[k]));
+    const Eigen::Isometry3d to_moved = inv_moved * obj.pose;
+    for (const V& s : samples_[p]) deepest = std::max(deepest, -signed_distance(moved.shape, to_moved * s));
+    if (deepest > worst) worst = deepest, *other = p;
+  }
+  return worst;
+}
+
+bool WorldSim::supported(int o, const Eigen::Isometry3d& pose) const {
+  // Under the centre of its bottom face, within the contact tolerance: the
+  // table top or another object's top.
+  const double tol = options_.contact_tolerance;
+  const V p = pose.translation();
+  if (within_table(scene_.table, p) && std::abs(p.z() - scene_.table.height) <= tol) return true;
+  constexpr double kAbove = 0.002;
+  const V from = p + V(0.0, 0.0, kAbove), down(0.0, 0.0, -1.0);
+  for (int q = 0; q < scene_.object_count; ++q) {
+    if (q == o) continue;
+    const Eigen::Isometry3d inv = scene_.objects[q].pose.inverse();
+    const std::optional<RayHit> hit = ray_hit(scene_.objects[q].shape, inv * from, inv.linear() * down);
+    if (hit && std::abs(hit->t - kAbove) <= tol) return true;
   }
   return false;
 }
@@ -230,10 +352,10 @@ void WorldSim::release() {
   if (support == kFloorId || support == kNothing) record(FailureKind::kFellOffTable, -1, dropped, 0.0);
 }
 
-void WorldSim::record(FailureKind kind, int body, int object, double depth) {
+void WorldSim::record(FailureKind kind, int body, int object, double depth, int other) {
   contact_this_step_ = true;
   if (first_failure_.kind != FailureKind::kNone) return;
-  first_failure_ = Failure{kind, step_, body, object, depth};
+  first_failure_ = Failure{kind, step_, body, object, depth, other};
 }
 
 void WorldSim::check_contacts() {

@@ -8,7 +8,12 @@
 //     closing fingers reach its chord along that line, they stop there, push
 //     the object so that the chord is centred on the TCP (the coupled Franka
 //     fingers centre what they grip) and the object is attached: from then on
-//     it keeps its pose relative to the hand.
+//     it keeps its pose relative to the hand. Otherwise the grasp is
+//     compliant (compliant_grasp.h): the first pad to touch pushes the object
+//     along the closing axis (and turns a box onto the pads, at most 20 deg)
+//     until both pads touch, then it is attached centred; a push into another
+//     object or off what it stands on, and the rule's other limits, are
+//     recorded failures.
 //  3. Release. When the fingers open past the held width (by 1 mm), the
 //     object is released and settles: it drops straight down until its bottom
 //     face meets the first surface below it (the table top, the top of an
@@ -22,8 +27,9 @@
 //     every other object and the table top. Penetration deeper than
 //     `contact_tolerance` is a contact, recorded as a failure with the step,
 //     the body and the object; the arm is never stopped or passed through
-//     silently: the failure stays in the record. Objects not held never move
-//     (no pushing). The held object is not checked against the robot.
+//     silently: the failure stays in the record. Objects not held move only
+//     when the closing pads push them (rule 2). The held object is not
+//     checked against the robot.
 //
 // Checks use exact signed distances of the primitives (shapes.h) at the
 // capsules' axis points (spaced a quarter radius apart) and at surface
@@ -34,6 +40,7 @@
 
 #include <array>
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -53,15 +60,25 @@ struct WorldOptions {
   double gripper_speed = 0.1;        // m/s of opening change (the Franka Hand's maximum)
 };
 
-enum class FailureKind : uint8_t { kNone, kRobotObject, kRobotTable, kHeldObject, kHeldTable, kFellOffTable };
+enum class FailureKind : uint8_t {
+  kNone, kRobotObject, kRobotTable, kHeldObject, kHeldTable, kFellOffTable,
+  // A grasp the compliant rule refused (compliant_grasp.h; `object` is the one
+  // between the pads, `depth` the amount: radians or metres).
+  kGraspTurnTooLarge, kGraspOnTop, kGraspBesideThePads, kGraspTooWide, kGraspHandTilted, kGraspPushTooFar,
+  kGraspPushedIntoObject,  // `other` the object it would be pushed into, `depth` how far
+  kGraspPushedOffSupport,  // centring it would push it off what it stands on
+};
 
 struct Failure {
   FailureKind kind = FailureKind::kNone;
   int64_t step = -1;
   int body = -1;     // robot::Body for robot contacts
-  int object = -1;   // the object hit (or the held / fallen object)
+  int object = -1;   // the object hit (or the held / fallen / grasped object)
   double depth = 0.0;
+  int other = -1;    // kGraspPushedIntoObject: the object in the way
 };
+// A short name of the kind ("robot-object contact", "grasp: turned too far", ...): for counting outcomes.
+const char* failure_kind_name(FailureKind kind);
 std::string describe(const Failure& f);
 
 enum class GraspEvent : uint8_t { kNone, kGrasped, kReleased };
@@ -97,10 +114,17 @@ class WorldSim {
  private:
   void update_kinematics(const robot::JointVector& q);
   void update_gripper(double target, double dt, GraspEvent* event);
+  struct ExactGrasp {
+    double chord = 0.0;  // the pads' chord through the TCP
+    double mid = 0.0;    // its middle along the hand's y from the TCP
+  };
+  std::optional<ExactGrasp> exact_grasp(int o, double new_opening) const;
   bool try_grasp(double new_opening);
+  double deepest_overlap(int o, const Eigen::Isometry3d& pose, int* other);
+  bool supported(int o, const Eigen::Isometry3d& pose) const;
   void release();
   void check_contacts();
-  void record(FailureKind kind, int body, int object, double depth);
+  void record(FailureKind kind, int body, int object, double depth, int other = -1);
 
   Scene scene_;
   WorldOptions options_;
@@ -112,6 +136,8 @@ class WorldSim {
   int held_ = -1;
   double held_width_ = 0.0;
   Eigen::Isometry3d held_in_hand_ = Eigen::Isometry3d::Identity();
+  std::array<double, kMaxObjects> pushed_{};   // metres each object was pushed in this close
+  std::array<bool, kMaxObjects> refused_{};    // a grasp failure in this close: not attached by either rule
   std::array<std::vector<Eigen::Vector3d>, kMaxObjects> samples_;  // local
   std::array<std::vector<Eigen::Vector3d>, kMaxObjects> bottoms_;  // local
   std::array<std::vector<Eigen::Vector3d>, 2> finger_samples_;     // finger frame

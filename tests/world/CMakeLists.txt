@@ -17,3 +17,6 @@ i2a_add_gtest(world_zero_allocation_test
 i2a_add_gtest(world_demonstrations_test
   SOURCES demonstrations_test.cpp
   LIBS i2a_world)
+i2a_add_gtest(world_compliant_grasp_test
+  SOURCES compliant_grasp_test.cpp
+  LIBS i2a_world)

@@ -8,37 +8,14 @@
 #include <cmath>
 
 #include "robot/franka_model.h"
+#include "tests/world/arm_moves.h"
 #include "world/expert.h"
-#include "world/inverse_kinematics.h"
 #include "world/world_sim.h"
 
 namespace i2a::world {
 namespace {
 
-using V = Eigen::Vector3d;
-
-Eigen::Isometry3d at(double x, double y, double z, double yaw = 0.0) {
-  Eigen::Isometry3d p = Eigen::Isometry3d::Identity();
-  p.linear() = Eigen::AngleAxisd(yaw, V::UnitZ()).toRotationMatrix();
-  p.translation() = V(x, y, z);
-  return p;
-}
-
-// A top-down TCP pose (the hand's y along world y for yaw pi/2... see expert.cpp).
-Eigen::Isometry3d tcp_down(const V& p, double yaw) {
-  Eigen::Isometry3d t = Eigen::Isometry3d::Identity();
-  t.linear().col(0) = V(std::cos(yaw), std::sin(yaw), 0.0);
-  t.linear().col(1) = V(std::sin(yaw), -std::cos(yaw), 0.0);
-  t.linear().col(2) = V(0.0, 0.0, -1.0);
-  t.translation() = p;
-  return t;
-}
-
-robot::JointVector reach(const Eigen::Isometry3d& tcp, const robot::JointVector& seed = robot::kReadyPose) {
-  const std::optional<robot::JointVector> q = solve_ik(robot::RobotModel::kPanda, robot_base_pose().inverse() * tcp, seed, robot::kReadyPose);
-  EXPECT_TRUE(q.has_value()) << "IK failed for " << tcp.translation().transpose();
-  return q.value_or(robot::kReadyPose);
-}
+using namespace i2a::world::testing;
 
 // Two objects: a 4 cm wide box to grasp at (0.15, 0, table) and a wide flat box at (0.15, 0.2).
 Scene two_boxes() {
@@ -52,22 +29,6 @@ Scene two_boxes() {
   s.task.action = 0;
   s.task.anchor = 1;
   return s;
-}
-
-void move_to(WorldSim* w, robot::JointVector* q, const Eigen::Isometry3d& target, double opening, int steps = 40) {
-  const Eigen::Isometry3d start = w->tcp();
-  for (int i = 1; i <= steps; ++i) {
-    const double s = static_cast<double>(i) / steps;
-    Eigen::Isometry3d p = target;
-    p.translation() = (1 - s) * start.translation() + s * target.translation();
-    p.linear() = Eigen::Quaterniond(start.linear()).slerp(s, Eigen::Quaterniond(target.linear())).toRotationMatrix();
-    *q = reach(p, *q);
-    w->step(*q, opening, 0.02);
-  }
-}
-
-void gripper(WorldSim* w, const robot::JointVector& q, double opening) {
-  for (int i = 0; i < 100; ++i) w->step(q, opening, 0.02);
 }
 
 TEST(WorldRules, CloseAttachesOpenReleasesAndSettlesOnTheTable) {
