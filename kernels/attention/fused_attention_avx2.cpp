@@ -19,7 +19,7 @@ namespace i2a::kernels {
 
 void attention_f32_fused_softmax_exp_8rows_avx2(const FusedAttentionArgs& args, int64_t row_begin,
                                                 int64_t row_end, float* scratch) {
-  fused_attention_vector<8, 8>(args, row_begin, row_end, scratch);
+  fused_attention_vector<8, 8, 8>(args, row_begin, row_end, scratch);
 }
 
 }  // namespace i2a::kernels

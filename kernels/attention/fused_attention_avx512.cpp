@@ -19,7 +19,7 @@ namespace i2a::kernels {
 
 void attention_f32_fused_softmax_exp_16rows_avx512(const FusedAttentionArgs& args, int64_t row_begin,
                                                    int64_t row_end, float* scratch) {
-  fused_attention_vector<16, 16>(args, row_begin, row_end, scratch);
+  fused_attention_vector<16, 8, 16>(args, row_begin, row_end, scratch);
 }
 
 }  // namespace i2a::kernels

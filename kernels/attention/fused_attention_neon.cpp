@@ -34,7 +34,7 @@ namespace i2a::kernels {
 
 void attention_f32_fused_softmax_exp_4rows_neon(const FusedAttentionArgs& args, int64_t row_begin,
                                                 int64_t row_end, float* scratch) {
-  fused_attention_vector<4, 8>(args, row_begin, row_end, scratch);
+  fused_attention_vector<4, 8, 8>(args, row_begin, row_end, scratch);
 }
 
 }  // namespace i2a::kernels

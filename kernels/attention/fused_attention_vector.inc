@@ -8,7 +8,7 @@
 // query row r0 + l, so each lane performs the scalar kernel's operations on
 // its row in the scalar kernel's order, hence the same bits:
 //  - scores: per key, one FMA chain over d from +0 (q^T of the tile from
-//    L1, the key's element broadcast); eight keys' chains interleaved;
+//    L1, the key's element broadcast); kKeys keys' chains interleaved;
 //  - the row maximum: lane-wise over the keys (order-independent for finite
 //    values; a ±0 tie changes no exponential);
 //  - the sum: sixteen accumulators, key j into accumulator j % 16 in j
@@ -23,12 +23,14 @@
 namespace {
 
 // Scores of keys [0, s) for the tile: tile[j * W + l] = q_{r0+l} . k_j;
-// returns the lane-wise maximum.
-template <int W>
+// returns the lane-wise maximum. kKeys chains in flight: at least the FMA
+// latency times the FMA ports (4 x 2). 8 everywhere: 16 on AVX-512 (and 12
+// on AVX2) measured slower or the same (bench_attention_kernels: 411 x 411
+// 140 -> 194 us), the 16 strided key rows costing address registers.
+template <int W, int kKeys>
 inline typename Vec<W>::F fused_scores(const float* qt, const float* k, int64_t ldk, int64_t s, int64_t hd,
                                        float* tile) {
   using F = typename Vec<W>::F;
-  constexpr int kKeys = 8;
   F mx = splat(-std::numeric_limits<float>::infinity());
   int64_t j = 0;
   for (; j + kKeys <= s; j += kKeys) {
@@ -112,9 +114,9 @@ inline void fused_values_n(int64_t n, const float* tile, const float* v, int64_t
   fused_values<W, N>(tile, v, ldv, s, i0, inv, ot);
 }
 
-// kCols: output columns per sweep over the keys (the accumulators one
-// sweep keeps in registers).
-template <int W, int kCols>
+// kKeys: keys whose score chains interleave; kCols: output columns per
+// sweep over the keys (the accumulators one sweep keeps in registers).
+template <int W, int kKeys, int kCols>
 void fused_attention_vector(const i2a::kernels::FusedAttentionArgs& a, int64_t row_begin, int64_t row_end,
                             float* scratch) {
   const int64_t s = a.keys, hd = a.head_dim;
@@ -125,7 +127,7 @@ void fused_attention_vector(const i2a::kernels::FusedAttentionArgs& a, int64_t r
     const int64_t nr = std::min<int64_t>(W, row_end - r0);
     for (int64_t d = 0; d < hd; ++d)
       for (int64_t l = 0; l < W; ++l) qt[d * W + l] = l < nr ? a.q[(r0 + l) * a.ldq + d] : 0.0f;
-    const auto mx = fused_scores<W>(qt, a.k, a.ldk, s, hd, tile);
+    const auto mx = fused_scores<W, kKeys>(qt, a.k, a.ldk, s, hd, tile);
     const auto inv = fused_exp_sum<W>(tile, s, mx);
     for (int64_t i0 = 0; i0 < hd; i0 += kCols)
       fused_values_n<W, kCols>(std::min<int64_t>(kCols, hd - i0), tile, a.v, a.ldv, s, i0, inv, ot);
