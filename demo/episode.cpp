@@ -511,6 +511,7 @@ Result<EpisodeResult> run_episode(Policy* policy, const EpisodeOptions& options,
   const world::Object& action = final_scene.objects[static_cast<size_t>(final_scene.task.action)];
   result.final_error = world::pose_error(action, action.pose, final_scene.goal_pose());
   const bool clean = world.first_failure().kind == world::FailureKind::kNone;
+  result.world_failure = world.first_failure().kind;
   result.success = result.outcome.empty() && clean && world.held() < 0 && world::is_success(result.final_error) && result.target_error.empty();
   if (result.outcome.empty()) {
     result.outcome = result.success ? "success"

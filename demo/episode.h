@@ -66,6 +66,7 @@ struct EpisodeResult {
   bool success = false;
   std::string outcome;                // "success", "object off its goal", "chunk rejected: ...", ...
   world::PoseError final_error;
+  world::FailureKind world_failure = world::FailureKind::kNone;  // the world's first failure, if any
   world::TaskFamily family = world::TaskFamily::kOnTop;
   int chunks_accepted = 0, chunks_rejected = 0, inference_failures = 0;
   std::vector<StageTiming> timings;   // per inference

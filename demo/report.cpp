@@ -5,6 +5,7 @@
 #include <cstdarg>
 #include <cstdio>
 #include <fstream>
+#include <utility>
 
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
@@ -49,13 +50,41 @@ void text(cv::Mat& m, const std::string& s, cv::Point at, double scale = 0.45, c
   cv::putText(m, s, at, cv::FONT_HERSHEY_SIMPLEX, scale, colour, 1, cv::LINE_AA);
 }
 
+// Episodes per outcome class, most frequent first (ties by name).
+std::vector<std::pair<std::string, int>> count_endings(const DemoReport& r) {
+  std::vector<std::pair<std::string, int>> out;
+  for (const EpisodeLine& l : r.episodes) {
+    const std::string ending = l.ending.empty() ? outcome_class(l.outcome, world::FailureKind::kNone) : l.ending;
+    auto it = std::find_if(out.begin(), out.end(), [&](const auto& p) { return p.first == ending; });
+    if (it == out.end()) out.emplace_back(ending, 1);
+    else ++it->second;
+  }
+  std::sort(out.begin(), out.end(), [](const auto& a, const auto& b) { return a.second != b.second ? a.second > b.second : a.first < b.first; });
+  return out;
+}
+
 }  // namespace
+
+std::string outcome_class(const std::string& outcome, world::FailureKind world_failure) {
+  if (outcome.rfind("world: ", 0) == 0) return std::string("world: ") + world::failure_kind_name(world_failure);
+  if (outcome.rfind("chunk ", 0) == 0) {
+    const size_t rejected = outcome.find(" rejected: ");
+    if (rejected != std::string::npos) {
+      const size_t from = rejected + 11;
+      return "chunk rejected: " + outcome.substr(from, outcome.find(':', from) - from);
+    }
+  }
+  if (outcome.rfind("inference ", 0) == 0 && outcome.find(" failed") != std::string::npos) return "inference failed";
+  if (outcome.rfind("error: ", 0) == 0) return "error";
+  return outcome;
+}
 
 void add_episode(DemoReport* r, const EpisodeResult& e, const std::string& log_path) {
   EpisodeLine l;
   l.index = e.log.episode.scene_index;
   l.family = world::family_name(e.family);
   l.outcome = e.outcome;
+  l.ending = outcome_class(e.outcome, e.world_failure);
   l.log = log_path;
   l.success = e.success;
   l.position_error = e.final_error.position;
@@ -115,6 +144,10 @@ std::string summary_text(const DemoReport& r) {
   s += "ticks " + std::to_string(r.work.count()) + ", overruns " + std::to_string(overruns) + " (" + std::to_string(missed) +
        " missed ticks), rate-limiter interventions " + std::to_string(limited) + "\n";
   s += "chunks accepted " + std::to_string(accepted) + ", rejected " + std::to_string(rejected) + "\n";
+  s += "episodes end:";
+  const std::vector<std::pair<std::string, int>> endings = count_endings(r);
+  for (size_t i = 0; i < endings.size(); ++i) s += (i ? ", " : " ") + endings[i].first + " " + std::to_string(endings[i].second);
+  s += "\n";
   s += "success: " + std::to_string(ok) + "/" + std::to_string(r.episodes.size()) + "\n";
   return s;
 }
@@ -144,10 +177,13 @@ Status write_report_json(const std::string& path, const DemoReport& r) {
   j.key("pacer_worst_episode_p50_us").value(r.pacer_p50_us).key("pacer_worst_episode_p99_us").value(r.pacer_p99_us).key("pacer_max_us").value(r.pacer_max_us);
   j.key("work_p50_us").value(r.work.percentile_us(0.5)).key("work_p99_us").value(r.work.percentile_us(0.99));
   j.key("work_max_us").value(static_cast<double>(r.work.max_ns()) / 1000.0).end_object();
+  j.key("endings").begin_object();
+  for (const auto& [ending, count] : count_endings(r)) j.key(ending).value(count);
+  j.end_object();
   j.key("per_episode").begin_array();
   for (const EpisodeLine& l : r.episodes) {
     j.begin_object().key("index").value(static_cast<int64_t>(l.index)).key("family").value(l.family).key("success").value(l.success);
-    j.key("outcome").value(l.outcome).key("final_position_error_m").value(l.position_error).key("final_angle_error_rad").value(l.angle_error);
+    j.key("outcome").value(l.outcome).key("ending").value(l.ending).key("final_position_error_m").value(l.position_error).key("final_angle_error_rad").value(l.angle_error);
     j.key("chunks_accepted").value(l.chunks_accepted).key("chunks_rejected").value(l.chunks_rejected).key("ticks").value(l.ticks);
     j.key("overruns").value(l.overruns).key("missed_ticks").value(l.missed_ticks).key("limit_interventions").value(l.limit_interventions);
     j.key("simulator_error").value(l.target_error).key("goal_stage_ms").value(l.goal_stage_ms).key("seconds").value(l.seconds);

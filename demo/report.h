@@ -17,6 +17,7 @@ namespace i2a::demo {
 struct EpisodeLine {
   uint64_t index = 0;
   std::string family, outcome, log;
+  std::string ending;  // the outcome's class, for counting: "success", "world: grasp: turned too far", "chunk rejected: collision check", ...
   bool success = false;
   double position_error = 0, angle_error = 0, seconds = 0, goal_stage_ms = 0;
   int chunks_accepted = 0, chunks_rejected = 0;
@@ -35,6 +36,9 @@ struct DemoReport {
 };
 
 void add_episode(DemoReport* report, const EpisodeResult& episode, const std::string& log_path);
+// The class of an episode's outcome: the world's failure by its kind's name,
+// a rejected chunk by the first word group of its verdict, the rest as is.
+std::string outcome_class(const std::string& outcome, world::FailureKind world_failure);
 // Lines for the screen; the last is "success: K/N".
 std::string summary_text(const DemoReport& report);
 Status write_report_json(const std::string& path, const DemoReport& report);

@@ -7,6 +7,9 @@ i2a_add_gtest(demo_pipeline_test
 i2a_add_gtest(demo_flight_log_test
   SOURCES flight_log_test.cpp
   LIBS i2a_demo)
+i2a_add_gtest(demo_report_test
+  SOURCES report_test.cpp
+  LIBS i2a_demo)
 i2a_add_gtest(demo_tick_capture_test
   SOURCES tick_capture_test.cpp
   LIBS i2a_demo)
