@@ -102,18 +102,21 @@ bool RadiusGrid::nearest_k(const Eigen::Vector3d& q, size_t k, std::vector<std::
         c.z() < static_cast<double>(nz_))) {
     return false;  // outside the points' box (NaN included): the block bound below would not hold
   }
+  // Every point outside the block is at least one cell from q (q's cell is
+  // the block's centre, or the block reaches the grid's border where no
+  // point lies beyond), so the answer is exact when k points lie within a
+  // cell (the margin covers rounding in the cell arithmetic); only those
+  // are kept as candidates (a sixth of the block's volume).
+  const double reach2 = cell_ * cell_ * (1.0 - 1e-9);
   scratch->clear();
   for_each_in(block_around(c), [&](const Entry& p) {
     const double dx = q.x() - p.x, dy = q.y() - p.y, dz = q.z() - p.z;
-    scratch->emplace_back(dx * dx + dy * dy + dz * dz, p.index);
+    const double d2 = dx * dx + dy * dy + dz * dz;
+    if (d2 < reach2) scratch->emplace_back(d2, p.index);
   });
   if (scratch->size() < k) return false;
   const auto kth = scratch->begin() + static_cast<std::ptrdiff_t>(k);
   std::nth_element(scratch->begin(), kth - 1, scratch->end());
-  // Every point outside the block is at least one cell from q (q's cell is
-  // the block's centre, or the block reaches the grid's border where no
-  // point lies beyond); the margin covers rounding in the cell arithmetic.
-  if (!((kth - 1)->first < cell_ * cell_ * (1.0 - 1e-9))) return false;
   std::sort(scratch->begin(), kth);
   out->clear();
   for (auto it = scratch->begin(); it != kth; ++it) out->push_back(it->second);

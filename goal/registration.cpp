@@ -513,11 +513,73 @@ Result<RegistrationResult> register_clouds(const std::vector<Eigen::Vector3d>& s
   polish.lambda = options.polish_lambda;
   polish.threads = threads;
   if (options.point_to_plane) polish.normals = &target_normals;
-  const IcpResult polished = trimmed_icp(src, &fine, scorer, cands[0].t, polish);
+  const auto polish_pose = [&](const RigidTransform& from) {
+    RigidTransform t = trimmed_icp(src, &fine, scorer, from, polish).transform;
+    t.R = orthonormalize(t.R);
+    return t;
+  };
+  const auto distinct_from = [&](const RigidTransform& a, const RigidTransform& b) {
+    return rotation_angle_between(a.R, b.R) > options.alternative_angle_deg * M_PI / 180.0 || (a.apply(ps.centroid) - b.apply(ps.centroid)).norm() > 5.0 * d;
+  };
+  // The one-sided search measures its alternatives from the unpolished
+  // winner (the goal stage was tuned so).
+  RigidTransform winner = polish_pose(cands[0].t);
+  double polish_spread_angle = 0.0, polish_spread_shift = 0.0;
+  if (sym) cands[0].t = winner;
+  // Symmetric search: alternatives that rank comparably before the polish
+  // are polished too and every polished pose is ranked again on the fine
+  // subsets, polished against polished. An alternative a few degrees off
+  // on a small object ranks close to the unpolished winner; polished, it
+  // either meets the winner (the same pose, dropped), falls behind (not
+  // comparable), or stays comparable (a real ambiguity) or wins.
+  if (sym && options.repolish_alternatives > 0 && cands.size() > 1) {
+    const auto fine_rank = [&](const RigidTransform& t) {
+      const Metrics a = score(src, &fine, scorer, t, d, threads, colors);
+      const Metrics b = score(tgt, &tgt_fine, near_source, t.inverse(), d, threads, reverse_colors);
+      return std::sqrt(std::max(a.soft, 0.0) * std::max(b.soft, 0.0));
+    };
+    const double old_best = std::max(cands[0].m.rank, 1e-12);
+    const double new_best = fine_rank(cands[0].t);
+    std::vector<int> polished_ids{cands[0].id};
+    for (size_t k = 1; k < cands.size(); ++k) {
+      const double rel = cands[k].m.rank / old_best;
+      // Unpolished: its standing before the polish. Polished: it keeps that
+      // standing if it was higher (a polish that slides a symmetric twin
+      // off its fit must not hide it); only meeting the winner retires it.
+      cands[k].m.rank = rel * new_best;
+      if (static_cast<int>(polished_ids.size()) <= options.repolish_alternatives && rel >= options.repolish_rank && distinct_from(cands[k].t, cands[0].t)) {
+        cands[k].t = polish_pose(cands[k].t);
+        cands[k].m.rank = std::max(cands[k].m.rank, fine_rank(cands[k].t));
+        polished_ids.push_back(cands[k].id);
+      }
+    }
+    cands[0].m.rank = new_best;
+    // A polished alternative that met the winner is the winner's basin: it
+    // is dropped whatever it scores (within that basin the winner's own
+    // polish decides, not which start scored a hair higher), and how far
+    // apart the two ended is recorded (how finely the fit fixes the pose).
+    std::vector<Candidate> kept{cands[0]};
+    for (size_t k = 1; k < cands.size(); ++k) {
+      const bool polished = std::find(polished_ids.begin(), polished_ids.end(), cands[k].id) != polished_ids.end();
+      const double ang = rotation_angle_between(cands[k].t.R, cands[0].t.R);
+      const double dt = (cands[k].t.apply(ps.centroid) - cands[0].t.apply(ps.centroid)).norm();
+      if (polished && ang <= nms_angle && dt <= 2.0 * d) {
+        polish_spread_angle = std::max(polish_spread_angle, ang);
+        polish_spread_shift = std::max(polish_spread_shift, dt);
+        continue;
+      }
+      kept.push_back(cands[k]);
+    }
+    cands = std::move(kept);
+    std::sort(cands.begin(), cands.end(), better);
+    keep_distinct(&cands, cands.size(), nms_angle, 2.0 * d, ps.centroid);
+    winner = cands[0].t;
+  }
 
   RegistrationResult out;
-  out.transform = polished.transform;
-  out.transform.R = orthonormalize(out.transform.R);
+  out.transform = winner;
+  out.polish_spread_angle = polish_spread_angle;
+  out.polish_spread_shift = polish_spread_shift;
   // Both-ways polish (symmetric search): the target polished onto the
   // source from the same pose. Each one-way polish is biased by what its
   // own side lacks (a partial view's edge, noisy normals on a small
@@ -631,8 +693,17 @@ void judge(const RegistrationOptions& options, RegistrationResult* r) {
                   3.0 * options.inlier_distance, 100.0 * r->tightness, options.inlier_distance, 100.0 * options.min_tightness);
     r->reasons.emplace_back(buf);
   }
-  const bool imprecise = options.symmetric && options.both_ways_polish &&
-                         (r->both_ways_angle > options.max_both_ways_angle_deg * M_PI / 180.0 || r->both_ways_shift > options.max_both_ways_shift);
+  const double max_angle = options.max_both_ways_angle_deg * M_PI / 180.0;
+  const bool imprecise = options.symmetric && options.both_ways_polish && (r->both_ways_angle > max_angle || r->both_ways_shift > options.max_both_ways_shift);
+  const bool spread = options.symmetric && options.max_polish_spread_deg > 0.0 &&
+                      (r->polish_spread_angle > options.max_polish_spread_deg * M_PI / 180.0 || r->polish_spread_shift > options.max_both_ways_shift);
+  if (spread) {
+    std::snprintf(buf, sizeof buf,
+                  "doubtful: imprecise, polished from distinct starts the estimates meet only within %.2f deg and %.2f mm (limits %.2f deg, %.2f mm): "
+                  "the fit does not single out one pose that finely",
+                  r->polish_spread_angle * 180.0 / M_PI, 1000.0 * r->polish_spread_shift, options.max_polish_spread_deg, 1000.0 * options.max_both_ways_shift);
+    r->reasons.emplace_back(buf);
+  }
   if (imprecise) {
     std::snprintf(buf, sizeof buf,
                   "doubtful: imprecise, polished each way the estimates differ by %.2f deg and %.2f mm (limits %.2f deg, %.2f mm): the clouds do not "
@@ -640,7 +711,7 @@ void judge(const RegistrationOptions& options, RegistrationResult* r) {
                   r->both_ways_angle * 180.0 / M_PI, 1000.0 * r->both_ways_shift, options.max_both_ways_angle_deg, 1000.0 * options.max_both_ways_shift);
     r->reasons.emplace_back(buf);
   }
-  if ((weak || loose || imprecise) && r->verdict == RegistrationVerdict::kConfident) r->verdict = RegistrationVerdict::kDoubtful;
+  if ((weak || loose || imprecise || spread) && r->verdict == RegistrationVerdict::kConfident) r->verdict = RegistrationVerdict::kDoubtful;
 }
 
 }  // namespace i2a::goal

@@ -85,6 +85,11 @@ struct RegistrationOptions {
   // same pose; the estimate is the midpoint of the two, their disagreement
   // a measure of how far it can be off (RegistrationResult::both_ways_*).
   bool both_ways_polish = true;
+  // Symmetric search: up to this many alternatives ranked at least
+  // repolish_rank of the winner before the polish are polished as well and
+  // ranked again against the polished winner (0: none).
+  int repolish_alternatives = 3;
+  double repolish_rank = 0.7;
   double alternative_angle_deg = 5.0;  // a candidate this far (or 5 inlier distances) from the estimate is an alternative
   bool point_to_plane = true;      // final polish with point-to-plane steps
   std::vector<RigidTransform> initial_guesses;  // extra hypotheses (source -> target)
@@ -112,6 +117,12 @@ struct RegistrationOptions {
   // (the accuracy asked of T_obj is 1 deg and 2 mm).
   double max_both_ways_angle_deg = 1.0;
   double max_both_ways_shift = 0.0015;  // metres
+  // Symmetric search: doubtful ("imprecise") also when polishes from
+  // distinct starts met at the winner's pose only within more than this
+  // angle (or the shift above); 0 = not judged. The same limit as the
+  // both-ways one: the fit then does not single out a pose to the 1 deg
+  // asked (docs/goal.md, issue 10's fourth round).
+  double max_polish_spread_deg = 1.0;
 
   // Settings for work done once per episode, off the real-time path (the
   // anchor pose, T_obj): a finer grid, more survivors and points than the
@@ -162,6 +173,11 @@ struct RegistrationResult {
   // source's centroid: rotation (radians) and shift (metres).
   double both_ways_angle = 0.0;
   double both_ways_shift = 0.0;
+  // Symmetric search: how far apart polishes from distinct starts that met
+  // at the winner's pose ended (rotation, radians; shift at the source's
+  // centroid, metres); judged like the both-ways figures.
+  double polish_spread_angle = 0.0;
+  double polish_spread_shift = 0.0;
   double runner_up_fitness = 0.0;      // relative rank score of the best hypothesis ending at a different pose (1 = as good)
   double runner_up_angle = 0.0;        // its rotation distance from the winner, radians
   // Distinct poses the search also converged to (best first, at most 4),

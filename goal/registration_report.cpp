@@ -16,6 +16,8 @@ void write_registration_verdict(JsonWriter& j, const RegistrationResult& r) {
   j.key("tightness").value(r.tightness);
   j.key("both_ways_deg").value(r.both_ways_angle * 180.0 / M_PI);
   j.key("both_ways_mm").value(1000.0 * r.both_ways_shift);
+  j.key("polish_spread_deg").value(r.polish_spread_angle * 180.0 / M_PI);
+  j.key("polish_spread_mm").value(1000.0 * r.polish_spread_shift);
   j.key("overlap").value(r.overlap);
   j.key("rmse_m").value(r.rmse);
   j.key("color_agreement").value(r.color_agreement);

@@ -9,7 +9,7 @@
 // The issue asks for >= 95 % correct and 0 wrong; both are printed as
 // measured (the first is not met: docs/goal.md). Asserted on the full
 // matrix: no trial confident and wrong, the directions agree (correct
-// trials within 15 % of a direction's trials of each other), >= 42 %
+// trials within 15 % of a direction's trials of each other), >= 45 %
 // correct; always: every flag with its reason. I2A_MATRIX_CSV=1 prints
 // one line of figures per trial (for investigating the verdict).
 // The matrix (factor x direction) is printed.
@@ -137,8 +137,9 @@ TEST(RegistrationMatrix, BothDirectionsEveryFactorConfidentOnlyWhenRight) {
             for (const auto& a : v.alternatives) {
               if (testing::rotation_error_deg(d, a.transform) < 5.0) { truth_alt = a.relative_rank; break; }
             }
-            std::printf("CSV %zu %zu %d %d %d %.3f %.2f %.2f %.3f %.3f %.3f %.3f %.3f %.1f %.3f %.3f\n", f, c, k, dir, right ? 1 : 0, rc.size, ea, 1000 * et, v.fitness,
-                        v.reverse_fitness, v.tightness, v.runner_up_fitness, truth_alt, v.runner_up_angle * 180.0 / M_PI, v.both_ways_angle * 180.0 / M_PI, 1000.0 * v.both_ways_shift);
+            std::printf("CSV %zu %zu %d %d %d %.3f %.2f %.2f %.3f %.3f %.3f %.3f %.3f %.1f %.3f %.3f %d %.3f %.3f\n", f, c, k, dir, right ? 1 : 0, rc.size, ea, 1000 * et, v.fitness,
+                        v.reverse_fitness, v.tightness, v.runner_up_fitness, truth_alt, v.runner_up_angle * 180.0 / M_PI, v.both_ways_angle * 180.0 / M_PI,
+                        1000.0 * v.both_ways_shift, static_cast<int>(v.verdict), v.polish_spread_angle * 180.0 / M_PI, 1000.0 * v.polish_spread_shift);
           }
           Cell& cell = cells[2 * f + static_cast<size_t>(dir)];
           Cell& cl = by_cloud[all[c].name];
@@ -205,9 +206,11 @@ TEST(RegistrationMatrix, BothDirectionsEveryFactorConfidentOnlyWhenRight) {
   if (full) {
     EXPECT_LE(std::abs(correct_dir[0] - correct_dir[1]), static_cast<int>(0.15 * per_direction) + 1)
         << "registration must not depend on which cloud is the partial or cluttered one";
-    // Measured: 147 correct (77 / 70 by direction), 173 flagged, 0 wrong.
+    // Measured (issue 10, fourth round): 147 correct (77 / 70 by
+    // direction), 173 flagged, 0 wrong; seed base 500000 (not asserted):
+    // 138 / 182 / 0.
     EXPECT_EQ(sum.wrong, 0) << "an estimate reported as confident must be within 1 deg and 2 mm";
-    EXPECT_GE(sum.correct, static_cast<int>(0.42 * n));
+    EXPECT_GE(sum.correct, static_cast<int>(0.45 * n));
   }
   EXPECT_EQ(unexplained_flags, 0) << "every ambiguous or doubtful verdict must say why";
 }

@@ -97,6 +97,35 @@ TEST(Registration, BitIdenticalForOneAndTwoThreads) {
   EXPECT_EQ(a.value().rmse, b.value().rmse);
 }
 
+// The verdict's polish-spread rule (issue 10, fourth round): polishes from
+// distinct starts that met the winner only within more than the limit make
+// an otherwise confident estimate doubtful, with the figures in the reason;
+// within the limit, or with the rule off, it stays confident.
+TEST(Registration, PolishesThatMeetOnlyLooselyMakeTheEstimateDoubtful) {
+  RegistrationOptions opt;
+  RegistrationResult r;
+  r.fitness = r.reverse_fitness = 0.9;
+  r.tightness = 0.95;
+  r.polish_spread_angle = 0.5 * M_PI / 180.0;
+  r.polish_spread_shift = 0.0005;
+  judge(opt, &r);
+  EXPECT_EQ(r.verdict, RegistrationVerdict::kConfident);
+  EXPECT_TRUE(r.reasons.empty());
+  r.polish_spread_angle = 1.6 * M_PI / 180.0;
+  judge(opt, &r);
+  EXPECT_EQ(r.verdict, RegistrationVerdict::kDoubtful);
+  ASSERT_EQ(r.reasons.size(), 1u);
+  EXPECT_NE(r.reasons[0].find("distinct starts"), std::string::npos) << r.reasons[0];
+  EXPECT_NE(r.reasons[0].find("1.60 deg"), std::string::npos) << r.reasons[0];
+  r.polish_spread_angle = 0.0;
+  r.polish_spread_shift = 0.002;  // beyond the 1.5 mm limit
+  judge(opt, &r);
+  EXPECT_EQ(r.verdict, RegistrationVerdict::kDoubtful);
+  opt.max_polish_spread_deg = 0.0;  // not judged
+  judge(opt, &r);
+  EXPECT_EQ(r.verdict, RegistrationVerdict::kConfident);
+}
+
 TEST(Registration, FailsClearlyWhenNoHypothesisFits) {
   // A ball of points against a thin plate: no rigid motion puts 30 % of the
   // ball within 4 mm of the plate.
