@@ -5,7 +5,8 @@
 // checks as a chunk of TCP poses), with the gripper commands attached to
 // its waypoints as the check's events:
 //   move to a width wider than the fingers are -> open (checked on the way
-//   out, releases a held object); homing -> open fully; grasp, or a move
+//   out, releases a held object); homing -> open fully (the checked arm's
+//   max_gripper_opening); grasp, or a move
 //   narrower -> close (the fingers stop on the object; the opening is kept);
 //   stop -> nothing.
 // A rejection is an error naming the verdict (safety/verdict.h), and the
@@ -17,6 +18,7 @@
 #include <span>
 
 #include "control/chunk_planner.h"
+#include "robot/franka_model.h"
 #include "safety/chunk_check.h"
 
 namespace i2a::control {
@@ -38,8 +40,10 @@ class SafetyPathVerifier final : public PathVerifier {
   int checked_ = 0;
 };
 
-// The check's events for the planner's gripper commands (exposed for tests).
-// Returns how many were written to `out` (at most out.size()).
-size_t gripper_events(std::span<const WaypointGripper> gripper, std::span<safety::GripperEvent> out);
+// The check's events for the planner's gripper commands (exposed for tests);
+// homing opens to `max_opening`. Returns how many were written to `out` (at
+// most out.size()).
+size_t gripper_events(std::span<const WaypointGripper> gripper, std::span<safety::GripperEvent> out,
+                      double max_opening = robot::kMaxGripperOpening);
 
 }  // namespace i2a::control

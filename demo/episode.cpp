@@ -425,7 +425,7 @@ Result<EpisodeResult> run_episode(Policy* policy, const EpisodeOptions& options,
     Result<safety::Scene> check_scene = collision_scene(pcd, n, snap.q, snap.opening, regions, ir.held_pixels);
     if (!check_scene.is_ok()) return check_scene.status().with_context("collision scene: ");
     safety::CheckOptions check_options;
-    check_options.model = model;
+    check_options.model = robot::franka_arm(model);
     check_options.margin = options.margin;
     Result<safety::ChunkChecker> checker = safety::ChunkChecker::create(check_scene.value(), check_options);
     if (!checker.is_ok()) return checker.status();

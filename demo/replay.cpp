@@ -225,7 +225,7 @@ Result<ReplayReport> replay_flight_log(const FlightLog& log, const std::string& 
         continue;
       }
       safety::CheckOptions check_options;
-      check_options.model = franka;
+      check_options.model = robot::franka_arm(franka);
       check_options.margin = e.margin;
       Result<safety::ChunkChecker> checker = safety::ChunkChecker::create(scene.value(), check_options);
       if (!checker.is_ok()) {

@@ -6,6 +6,7 @@ find_package(octomap REQUIRED)
 
 add_library(i2a_safety STATIC
   inverse_kinematics.cpp
+  arm_bodies.cpp
   verdict.cpp
   robot_geometry.cpp
   scene.cpp

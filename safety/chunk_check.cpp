@@ -9,6 +9,7 @@
 #include <octomap/OcTree.h>
 
 #include "motion/path_trajectory.h"
+#include "robot/arm_kinematics.h"
 #include "robot/franka_model.h"
 
 namespace i2a::safety {
@@ -72,29 +73,38 @@ Result<ChunkChecker> ChunkChecker::create(const Scene& scene, const CheckOptions
   if (!(options.place_tolerance >= 0.0 && options.place_tolerance < 1.0)) {
     return Status::error("check: place tolerance must lie in [0, 1) m");
   }
+  if (options.model.kinematics == robot::ArmKinematics::kSerialChain) {
+    size_t spheres = 0;
+    for (size_t n : options.model.chain.sphere_count) spheres += n;
+    // Without volumes nothing could collide: the check would prove nothing.
+    if (spheres == 0) {
+      return Status::error(std::string("check: the arm '") + options.model.name_cstr() +
+                           "' has no collision spheres (its config's `sphere =` lines)");
+    }
+  }
+  if (!same_geometry(scene.options().arm, options.model)) {
+    return Status::error(std::string("check: the scene was built for the arm '") + scene.options().arm.name_cstr() +
+                         "', the check is for '" + options.model.name_cstr() +
+                         "' (another kinematic chain or other volumes): build the scene with SceneOptions::arm = the "
+                         "checked arm");
+  }
   return ChunkChecker(scene, options);
 }
 
 ChunkChecker::ChunkChecker(const Scene& scene, const CheckOptions& options)
-    : scene_(&scene), options_(options), geometry_(options.margin) {
-  for (int b = 0; b < robot::kBodyCount; ++b) {
-    for (int j = 0; j < kArmDof; ++j) lever_[b][j] = robot::lever_arm(static_cast<Body>(b), j + 1, options.margin);
-  }
+    : scene_(&scene), options_(options), geometry_(options.model, options.margin),
+      bodies_(arm_bodies(options.model, options.margin)) {
   if (scene.has_held_object()) {
     const double res = scene.options().resolution;
     held_dilate_ = static_cast<int>(std::ceil(options.margin / res));
     held_ = octree_object(build_octree(scene.held_points_in_hand(), res, held_dilate_));
-    // Link7's origin sits 0.107 m behind the hand along its z.
+    // From link7's origin (the Franka's sits 0.107 m behind the hand along its z).
     double extent = 0.0;
     for (const Eigen::Vector3d& p : scene.held_points_in_hand()) {
-      extent = std::max(extent, (p - Eigen::Vector3d(0, 0, -robot::kFlangeD)).norm());
+      extent = std::max(extent, (p - bodies_.last_link_in_hand).norm());
     }
     extent += (held_dilate_ + 1) * res * std::sqrt(3.0);
-    for (int j = 0; j < kArmDof; ++j) {
-      double chain = 0.0;
-      for (int k = j + 1; k < kArmDof; ++k) chain += std::hypot(robot::kFrankaDh[k].a, robot::kFrankaDh[k].d);
-      held_lever_[j] = chain + extent;
-    }
+    for (int j = 0; j < kArmDof; ++j) held_lever_[j] = bodies_.to_last_link[j] + extent;
   }
 }
 
@@ -146,17 +156,17 @@ double ChunkChecker::leaf_clearance(int i) const {
 void ChunkChecker::advance_clearances(const JointVector& bound, double step) {
   std::array<double, robot::kBodyCount> moved{};
   for (int b = 0; b < robot::kBodyCount; ++b) {
-    for (int j = 0; j < kArmDof; ++j) moved[b] += lever_[b][j] * bound[j];
+    for (int j = 0; j < kArmDof; ++j) moved[b] += bodies_.lever[b][j] * bound[j];
     moved[b] *= step;
   }
-  for (int i = 0; i < RobotGeometry::kElementCount; ++i) clearance_[i] -= moved[static_cast<int>(geometry_.body(i))];
+  for (int i = 0; i < geometry_.element_count(); ++i) clearance_[i] -= moved[static_cast<int>(geometry_.body(i))];
 }
 
 double ChunkChecker::max_point_speed(const JointVector& bound, bool holding) const {
   double speed = 0.0;
   for (int b = 0; b < robot::kBodyCount; ++b) {
     double v = 0.0;
-    for (int j = 0; j < kArmDof; ++j) v += lever_[b][j] * bound[j];
+    for (int j = 0; j < kArmDof; ++j) v += bodies_.lever[b][j] * bound[j];
     speed = std::max(speed, v);
   }
   if (holding) {
@@ -170,9 +180,9 @@ double ChunkChecker::max_point_speed(const JointVector& bound, bool holding) con
 ChunkChecker::StateFailure ChunkChecker::check_state(const JointVector& q, double opening, bool holding,
                                                      bool allow_held_contact) {
   StateFailure f;
-  const robot::LinkFrames frames = robot::forward_kinematics(q, scene_->options().base);
+  const robot::LinkFrames frames = robot::arm_forward_kinematics(options_.model, q, scene_->options().base);
   geometry_.set_state(frames, opening);
-  constexpr int n = RobotGeometry::kElementCount;
+  const int n = geometry_.element_count();
   auto fail = [&](Reason reason, const char* body, ObstacleKind kind, const char* obstacle,
                   const Eigen::Vector3d& where) {
     f.failed = true;
@@ -188,7 +198,7 @@ ChunkChecker::StateFailure ChunkChecker::check_state(const JointVector& q, doubl
   for (int i = 0; i < n; ++i) {
     for (int j = i + 1; j < n; ++j) {
       const Body a = geometry_.body(i), b = geometry_.body(j);
-      if (robot::self_collision_allowed(a, b)) continue;
+      if (bodies_.self_collision_allowed[static_cast<int>(a)][static_cast<int>(b)]) continue;
       if (!aabb_overlap(geometry_.element(i), geometry_.element(j))) continue;
       if (collide(geometry_.element(i), geometry_.element(j), &where)) {
         return fail(Reason::kSelfCollision, robot::body_name(a), ObstacleKind::kBody, robot::body_name(b), where);
@@ -199,17 +209,17 @@ ChunkChecker::StateFailure ChunkChecker::check_state(const JointVector& q, doubl
   if (const fcl::CollisionObjectd* table = scene_->table()) {
     const double table_z = scene_->options().table_z;
     for (int i = 0; i < n; ++i) {
-      if (geometry_.body(i) <= Body::kLink1) continue;
+      if (!bodies_.against_table[static_cast<int>(geometry_.body(i))]) continue;
       if (geometry_.element(i).getAABB().min_.z() > table_z) continue;
       if (collide(geometry_.element(i), *table, &where)) {
         return fail(Reason::kCollision, robot::body_name(geometry_.body(i)), ObstacleKind::kPlane, "table", where);
       }
     }
   }
-  // Workspace walls bound the hand, the fingers (and the held object below).
+  // Workspace walls bound the hand, the fingers (a chain: link7), and the held object below.
   for (int w = 0; w < scene_->wall_count(); ++w) {
     for (int i = 0; i < n; ++i) {
-      if (geometry_.body(i) < Body::kHand) continue;
+      if (!bodies_.against_walls[static_cast<int>(geometry_.body(i))]) continue;
       if (collide(geometry_.element(i), scene_->wall(w), &where)) {
         return fail(Reason::kOutsideWorkspace, robot::body_name(geometry_.body(i)), ObstacleKind::kWall,
                     Scene::wall_name(w), where);
@@ -261,7 +271,7 @@ ChunkChecker::StateFailure ChunkChecker::check_state(const JointVector& q, doubl
     // Against the arm itself (not the wrist, hand and fingers that carry it,
     // whose sweep capsule holds it by construction).
     for (int i = 0; i < n; ++i) {
-      if (robot::held_object_contact_allowed(geometry_.body(i))) continue;
+      if (bodies_.held_contact_allowed[static_cast<int>(geometry_.body(i))]) continue;
       if (aabb_overlap(geometry_.element(i), *held_) && collide(geometry_.element(i), *held_, &where)) {
         return fail(Reason::kSelfCollision, "held_object", ObstacleKind::kBody, robot::body_name(geometry_.body(i)),
                     where);
@@ -276,9 +286,9 @@ namespace {
 // The time at which the loop would reach path parameter s: the path timed as
 // motion::PathTrajectory times it, s(t) inverted by bisection (s(t) never
 // decreases). NaN when the path cannot be timed.
-double time_at(const motion::JointPath& path, robot::RobotModel model, double s, double v0, double a0) {
+double time_at(const motion::JointPath& path, const robot::ArmModel& model, double s, double v0, double a0) {
   motion::PathTrajectory trajectory;
-  if (!trajectory.plan(path, robot::franka_arm(model), v0, a0).is_ok()) return std::nan("");
+  if (!trajectory.plan(path, model, v0, a0).is_ok()) return std::nan("");
   double lo = 0.0, hi = trajectory.duration();
   for (int i = 0; i < 60; ++i) {
     const double mid = 0.5 * (lo + hi);
@@ -323,7 +333,7 @@ Verdict ChunkChecker::check_path(const motion::JointPath& path, const PathGrippe
   int previous = -1;
   for (const GripperEvent& e : gripper.events) {
     const bool width_ok = e.kind == GripperEvent::Kind::kClose ||
-                          (std::isfinite(e.width) && e.width >= 0.0 && e.width <= robot::kMaxGripperOpening);
+                          (std::isfinite(e.width) && e.width >= 0.0 && e.width <= options_.model.max_gripper_opening);
     if (e.waypoint < -1 || e.waypoint >= count || e.waypoint < previous || !width_ok) {
       return reject("gripper_event", std::clamp(e.waypoint, -1, count - 1));
     }
@@ -367,7 +377,7 @@ CheckResult ChunkChecker::check_chunk(const motion::PathStart& start, double sta
       return reject(Reason::kNonFiniteInput, static_cast<int>(i));
     }
   }
-  const robot::JointLimits& limits = robot::joint_limits(options_.model);
+  const robot::ArmModel& limits = options_.model;
   for (int j = 0; j < kArmDof; ++j) {
     if (start.q[j] < limits.lower[j] || start.q[j] > limits.upper[j]) {
       v.obstacle_kind = ObstacleKind::kJointLimit;
@@ -424,7 +434,8 @@ CheckResult ChunkChecker::check_chunk(const motion::PathStart& start, double sta
   if (count == 0) {
     // Every pose is the start: check the start state once.
     const bool holding = scene_->has_held_object() && start_opening < scene_->options().gripper_closed_below;
-    const StateFailure f = check_state(start.q, std::clamp(start_opening, 0.0, robot::kMaxGripperOpening), holding, false);
+    const StateFailure f =
+        check_state(start.q, std::clamp(start_opening, 0.0, options_.model.max_gripper_opening), holding, false);
     if (f.failed) {
       v.accepted = false;
       v.reason = f.reason;
@@ -454,7 +465,7 @@ CheckResult ChunkChecker::check_chunk(const motion::PathStart& start, double sta
     const int last_pose = seg == count - 1 ? static_cast<int>(chunk.size()) - 1 : r.waypoint_chunk_index[seg];
     bool opens = false;
     for (int p = first_pose; p <= last_pose; ++p) opens = opens || chunk[static_cast<size_t>(p)].openness >= options_.gripper_open_above;
-    if (opens) events[event_count++] = GripperEvent{seg, GripperEvent::Kind::kOpen, robot::kMaxGripperOpening};
+    if (opens) events[event_count++] = GripperEvent{seg, GripperEvent::Kind::kOpen, options_.model.max_gripper_opening};
   }
   check_along(r.path, start_opening, std::span<const GripperEvent>(events.data(), static_cast<size_t>(event_count)),
               std::span<const int>(r.waypoint_chunk_index.data(), static_cast<size_t>(count)), &v);
@@ -464,15 +475,16 @@ CheckResult ChunkChecker::check_chunk(const motion::PathStart& start, double sta
 void ChunkChecker::check_along(const motion::JointPath& path, double start_opening,
                                std::span<const GripperEvent> events, std::span<const int> report_index, Verdict* out) {
   Verdict& v = *out;
-  const robot::JointLimits& limits = robot::joint_limits(options_.model);
+  const robot::ArmModel& limits = options_.model;
   const int count = path.waypoint_count();
   const bool held_at_start = scene_->has_held_object() && start_opening < scene_->options().gripper_closed_below;
   const bool placing = held_at_start && !events.empty() && events.back().waypoint == count - 1 &&
                        events.back().kind == GripperEvent::Kind::kOpen;
   const Eigen::Vector3d last_tcp =
-      (scene_->options().base * robot::forward_kinematics(path.position(path.length())).tcp).translation();
+      (scene_->options().base * robot::arm_forward_kinematics(options_.model, path.position(path.length())).tcp)
+          .translation();
 
-  double opening = std::clamp(start_opening, 0.0, robot::kMaxGripperOpening);
+  double opening = std::clamp(start_opening, 0.0, options_.model.max_gripper_opening);
   bool holding = held_at_start;
   int states = 0;
   auto state_failure = [&](const StateFailure& f, double s, int index) {
@@ -524,7 +536,8 @@ void ChunkChecker::check_along(const motion::JointPath& path, double start_openi
     bool first = true;
     while (true) {
       const JointVector q = path.position(s);
-      const Eigen::Vector3d tcp = (scene_->options().base * robot::forward_kinematics(q).tcp).translation();
+      const Eigen::Vector3d tcp =
+          (scene_->options().base * robot::arm_forward_kinematics(options_.model, q).tcp).translation();
       const bool allow_contact = placing && holding && final_segment && (tcp - last_tcp).norm() <= options_.place_tolerance;
       if (!(first && seg > 0)) {  // a segment's first state is the previous one's last
         const StateFailure f = check_state(q, opening, holding, allow_contact);

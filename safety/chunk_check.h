@@ -1,6 +1,9 @@
 // The collision check of one action chunk: nothing moves until the whole
 // path the arm will follow is proven reachable, inside the joint limits and
-// free of collisions with the scene and with itself.
+// free of collisions with the scene and with itself. The arm is the one its
+// target describes (CheckOptions::model, robot/arm_model.h): the Panda / FR3
+// with franka_description's capsules, or a CAN arm's serial chain with its
+// spheres (safety/arm_bodies.h says what differs).
 //
 // chunk (L TCP poses in the scene frame + gripper openness)
 //   -> inverse kinematics per pose, each seeded by the previous solution
@@ -56,8 +59,10 @@
 #include <Eigen/Core>
 
 #include "motion/joint_path.h"
+#include "robot/arm_model.h"
 #include "robot/franka_collision_model.h"
 #include "robot/franka_model.h"
+#include "safety/arm_bodies.h"
 #include "safety/inverse_kinematics.h"
 #include "safety/robot_geometry.h"
 #include "safety/scene.h"
@@ -83,7 +88,7 @@ struct GripperEvent {
   enum class Kind : uint8_t { kOpen, kClose };
   int waypoint = 0;  // -1: at the start, before moving; k: once waypoint k (0-based) is reached
   Kind kind = Kind::kOpen;
-  double width = robot::kMaxGripperOpening;  // kOpen: metres, in [0, kMaxGripperOpening]
+  double width = robot::kMaxGripperOpening;  // kOpen: metres, in [0, the arm's max_gripper_opening]
 };
 
 // The gripper along a path: the measured opening at its start (below the
@@ -97,7 +102,9 @@ struct PathGripper {
 };
 
 struct CheckOptions {
-  robot::RobotModel model = robot::RobotModel::kPanda;
+  // The arm (its target's RobotTarget::model()); the scene must be built
+  // for the same geometry (SceneOptions::arm).
+  robot::ArmModel model = robot::panda_arm();
   double margin = 0.01;              // metres, added to every body
   double gripper_open_above = 0.5;
   double place_tolerance = 0.03;     // metres of TCP distance from the last pose
@@ -114,7 +121,8 @@ struct CheckResult {
 
 class ChunkChecker {
  public:
-  // `scene` must outlive the checker. Fails on a margin outside [0.001, 0.2] m.
+  // `scene` must outlive the checker. Fails on a margin outside [0.001, 0.2] m
+  // and on a scene built for another arm's geometry.
   static Result<ChunkChecker> create(const Scene& scene, const CheckOptions& options);
 
   // `start_opening`: the gripper's measured opening (metres) at the start;
@@ -157,13 +165,14 @@ class ChunkChecker {
   const Scene* scene_;
   CheckOptions options_;
   RobotGeometry geometry_;
-  // lever_[b][j]: robot::lever_arm of body b about joint j + 1, margin included;
-  // held_lever_[j] the same for the held object.
-  std::array<std::array<double, robot::kArmDof>, robot::kBodyCount> lever_{};
+  // The arm's bodies: allowed pairs, what the table and the walls bound,
+  // bodies_.lever[b][j] the lever arm of body b about joint j + 1, margin
+  // included; held_lever_[j] the same for the held object.
+  ArmBodies bodies_;
   std::array<double, robot::kArmDof> held_lever_{};
   // Per robot element: how far it is known to be from the scene octree
   // along the current path (<= 0: unknown, query at the next state).
-  std::array<double, RobotGeometry::kElementCount> clearance_{};
+  std::array<double, RobotGeometry::kMaxElementCount> clearance_{};
   // Spends each element's clearance by its body's motion bound over a step.
   void advance_clearances(const robot::JointVector& derivative_bound, double step);
   void reset_clearances();

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "robot/arm_kinematics.h"
 #include "robot/franka_kinematics.h"
 #include "robot/franka_model.h"
 
@@ -28,11 +29,11 @@ struct Iteration {
   double position_error = 0, orientation_error = 0;
 };
 
-Iteration iterate(const robot::JointLimits& limits, const Eigen::Isometry3d& target, JointVector q,
+Iteration iterate(const robot::ArmModel& arm, const Eigen::Isometry3d& target, JointVector q,
                   const JointVector& seed, const IkOptions& o) {
   Iteration it;
   for (int iter = 0; iter <= o.max_iterations; ++iter) {
-    const robot::LinkFrames f = robot::forward_kinematics(q);
+    const robot::LinkFrames f = robot::arm_forward_kinematics(arm, q);
     const Eigen::Matrix<double, 6, 1> e = pose_error(target, f.tcp);
     it.position_error = e.head<3>().norm();
     it.orientation_error = e.tail<3>().norm();
@@ -41,7 +42,7 @@ Iteration iterate(const robot::JointLimits& limits, const Eigen::Isometry3d& tar
       break;
     }
     if (iter == o.max_iterations) break;
-    const robot::Jacobian j = robot::point_jacobian(f, f.tcp.translation());
+    const robot::Jacobian j = robot::arm_point_jacobian(arm, f, f.tcp.translation());
     const Eigen::Matrix<double, 6, 6> jjt =
         j * j.transpose() + o.damping * o.damping * Eigen::Matrix<double, 6, 6>::Identity();
     const Eigen::Matrix<double, 7, 6> pinv = j.transpose() * jjt.ldlt().solve(Eigen::Matrix<double, 6, 6>::Identity());
@@ -53,13 +54,13 @@ Iteration iterate(const robot::JointLimits& limits, const Eigen::Isometry3d& tar
     Vector7 dq = pinv * e + (Eigen::Matrix<double, 7, 7>::Identity() - pinv * j) * toward_seed;
     const double largest = dq.cwiseAbs().maxCoeff();
     if (largest > o.max_step_rad) dq *= o.max_step_rad / largest;
-    for (int k = 0; k < kArmDof; ++k) q[k] = std::clamp(q[k] + dq[k], limits.lower[k], limits.upper[k]);
+    for (int k = 0; k < kArmDof; ++k) q[k] = std::clamp(q[k] + dq[k], arm.lower[k], arm.upper[k]);
   }
   it.q = q;
   if (!it.converged) {
     // A joint pinned at its limit: the pose would need it beyond.
     for (int k = 0; k < kArmDof; ++k) {
-      if (q[k] <= limits.lower[k] + 1e-9 || q[k] >= limits.upper[k] - 1e-9) {
+      if (q[k] <= arm.lower[k] + 1e-9 || q[k] >= arm.upper[k] - 1e-9) {
         it.limit_joint = k;
         break;
       }
@@ -72,11 +73,15 @@ Iteration iterate(const robot::JointLimits& limits, const Eigen::Isometry3d& tar
 
 IkResult solve_ik(robot::RobotModel model, const Eigen::Isometry3d& target, const JointVector& seed,
                   const IkOptions& options) {
-  const robot::JointLimits& limits = robot::joint_limits(model);
+  return solve_ik(robot::franka_arm(model), target, seed, options);
+}
+
+IkResult solve_ik(const robot::ArmModel& arm, const Eigen::Isometry3d& target, const JointVector& seed,
+                  const IkOptions& options) {
   IkResult result;
   JointVector q = seed;
-  for (int k = 0; k < kArmDof; ++k) q[k] = std::clamp(q[k], limits.lower[k], limits.upper[k]);
-  const Eigen::Isometry3d start = robot::forward_kinematics(q).tcp;
+  for (int k = 0; k < kArmDof; ++k) q[k] = std::clamp(q[k], arm.lower[k], arm.upper[k]);
+  const Eigen::Isometry3d start = robot::arm_forward_kinematics(arm, q).tcp;
   const double distance = (target.translation() - start.translation()).norm();
   const Eigen::Quaterniond qa(start.linear()), qb(target.linear());
   const double angle = qa.angularDistance(qb);
@@ -89,7 +94,7 @@ IkResult solve_ik(robot::RobotModel model, const Eigen::Isometry3d& target, cons
     sub.translation() = start.translation() + u * (target.translation() - start.translation());
     sub.linear() = qa.slerp(u, qb).toRotationMatrix();
     // The null-space pull goes to the previous sub-solution: the branch stays.
-    it = iterate(limits, sub, q, q, options);
+    it = iterate(arm, sub, q, q, options);
     q = it.q;
     if (!it.converged && step == substeps) break;
   }

@@ -1,4 +1,6 @@
-// Inverse kinematics of the Franka TCP: damped least squares with a
+// Inverse kinematics of an arm's TCP (robot/arm_model.h: the Franka's DH
+// chain or a CAN arm's serial chain): damped least squares on the TCP's
+// position + orientation Jacobian (robot::arm_point_jacobian) with a
 // null-space term, seeded by the previous state.
 //
 // Elbow continuity: the target is approached along the straight line / slerp
@@ -14,6 +16,7 @@
 
 #include <Eigen/Geometry>
 
+#include "robot/arm_model.h"
 #include "robot/joint_types.h"
 
 namespace i2a::safety {
@@ -39,7 +42,13 @@ struct IkResult {
   double orientation_error = 0.0;  // radians
 };
 
-// `target` is the TCP pose in the robot's base frame.
+// `target` is the TCP pose in the robot's base frame (the frame the arm's
+// forward kinematics is given in). Deterministic: the same inputs give the
+// same bits.
+IkResult solve_ik(const robot::ArmModel& arm, const Eigen::Isometry3d& target, const robot::JointVector& seed,
+                  const IkOptions& options = {});
+
+// The Panda / FR3 (robot::franka_arm(model)).
 IkResult solve_ik(robot::RobotModel model, const Eigen::Isometry3d& target, const robot::JointVector& seed,
                   const IkOptions& options = {});
 

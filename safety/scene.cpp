@@ -10,6 +10,7 @@
 #include <fcl/geometry/shape/halfspace.h>
 #include <octomap/OcTree.h>
 
+#include "robot/arm_kinematics.h"
 #include "robot/franka_collision_model.h"
 #include "robot/franka_model.h"
 
@@ -116,6 +117,19 @@ bool inside_robot(const robot::BodyPoses& poses, const Eigen::Vector3d& p, doubl
   return false;
 }
 
+bool inside_chain(const robot::SerialChain& chain, const robot::LinkFrames& frames, const Eigen::Vector3d& p,
+                  double margin) {
+  for (size_t link = 0; link < static_cast<size_t>(robot::kArmDof); ++link) {
+    const Eigen::Vector3d local = frames.link[link + 1].inverse() * p;
+    for (size_t k = 0; k < chain.sphere_count[link] && k < robot::kMaxLinkSpheres; ++k) {
+      const robot::LinkSphere& sphere = chain.spheres[link][k];
+      const Eigen::Vector3d c(sphere.center[0], sphere.center[1], sphere.center[2]);
+      if ((local - c).norm() <= sphere.radius + margin) return true;
+    }
+  }
+  return false;
+}
+
 std::shared_ptr<fcl::CollisionObjectd> octree_object(std::shared_ptr<octomap::OcTree> tree) {
   auto geometry = std::make_shared<fcl::OcTreed>(std::shared_ptr<const octomap::OcTree>(tree));
   auto object = std::make_shared<fcl::CollisionObjectd>(geometry, Eigen::Isometry3d::Identity());
@@ -200,8 +214,12 @@ Result<Scene> Scene::build(std::span<const Eigen::Vector3d> points, const robot:
   Scene s;
   s.options_ = options;
   s.stats_.input_points = points.size();
-  const robot::LinkFrames frames = robot::forward_kinematics(q0, options.base);
+  const bool chain = options.arm.kinematics == robot::ArmKinematics::kSerialChain;
+  const robot::LinkFrames frames = robot::arm_forward_kinematics(options.arm, q0, options.base);
   const robot::BodyPoses poses = robot::body_poses(frames, opening0);
+  auto inside_arm = [&](const Eigen::Vector3d& p, double margin) {
+    return chain ? inside_chain(options.arm.chain, frames, p, margin) : inside_robot(poses, p, margin);
+  };
 
   // Table first; then the held object among the points outside the robot's
   // own volumes (the object touches the fingers, so the wider robot filter
@@ -235,10 +253,10 @@ Result<Scene> Scene::build(std::span<const Eigen::Vector3d> points, const robot:
           for (int64_t dz = -1; dz <= 1 && !near; ++dz) near = mask.count({k.x + dx, k.y + dy, k.z + dz}) != 0;
       if (near) is_held[i] = 1;
     }
-  } else if (options.held == HeldObjectSource::kBetweenFingers && opening0 < options.gripper_closed_below) {
+  } else if (options.held == HeldObjectSource::kBetweenFingers && opening0 < options.gripper_closed_below && !chain) {
     std::vector<size_t> outside_robot;
     for (size_t i = 0; i < kept.size(); ++i) {
-      if (!inside_robot(poses, kept[i], 0.0)) outside_robot.push_back(i);
+      if (!inside_arm(kept[i], 0.0)) outside_robot.push_back(i);
     }
     for (size_t i : flood_from_fingers(kept, outside_robot, frames.hand, opening0, options)) {
       is_held[i] = 1;
@@ -248,7 +266,7 @@ Result<Scene> Scene::build(std::span<const Eigen::Vector3d> points, const robot:
   for (size_t i = 0; i < kept.size(); ++i) {
     if (is_held[i]) {
       ++s.stats_.held;
-    } else if (inside_robot(poses, kept[i], options.robot_filter_margin)) {
+    } else if (inside_arm(kept[i], options.robot_filter_margin)) {
       ++s.stats_.robot;
     } else {
       s.obstacle_points_.push_back(kept[i]);

@@ -14,6 +14,11 @@
 // neighbouring points (within `held_link_distance`, outside the arm's own
 // volumes, at most `held_search_radius` from the TCP); then robot points:
 // inside any of the arm's volumes at q0 grown by `robot_filter_margin`.
+// The arm is SceneOptions::arm: the Franka's capsules and finger boxes, or
+// a serial chain's spheres (a CAN arm). A chain has no finger geometry, so
+// kBetweenFingers finds no held object for it: give the object (kGiven),
+// or the check sees it as an obstacle touching link7 (a refusal, never a
+// missed contact).
 // Build allocates.
 #pragma once
 
@@ -27,8 +32,10 @@
 #include <fcl/narrowphase/collision_object.h>
 
 #include "common/status.h"
+#include "robot/arm_model.h"
 #include "robot/franka_collision_model.h"
 #include "robot/franka_kinematics.h"
+#include "robot/franka_model.h"
 
 namespace octomap {
 class OcTree;
@@ -49,6 +56,7 @@ Eigen::Isometry3d base_from_xyz_yaw(double x, double y, double z, double yaw);
 enum class HeldObjectSource : uint8_t { kNone, kBetweenFingers, kGiven };
 
 struct SceneOptions {
+  robot::ArmModel arm = robot::panda_arm();  // whose volumes the robot filter removes
   Eigen::Isometry3d base = rlbench_default_base();
   double resolution = 0.005;          // octree leaf size, metres
   bool table = true;
@@ -106,8 +114,12 @@ class Scene {
   std::vector<std::shared_ptr<fcl::CollisionObjectd>> walls_;
 };
 
-// True when p lies inside one of the arm's volumes (posed by `poses`) grown by `margin`.
+// True when p lies inside one of the Franka's volumes (posed by `poses`) grown by `margin`.
 bool inside_robot(const robot::BodyPoses& poses, const Eigen::Vector3d& p, double margin);
+
+// True when p lies inside one of a serial chain's spheres (links posed by `frames`) grown by `margin`.
+bool inside_chain(const robot::SerialChain& chain, const robot::LinkFrames& frames, const Eigen::Vector3d& p,
+                  double margin);
 
 // Occupied-leaf octree of `points` (one leaf per distinct voxel), each point's
 // voxel dilated by `dilate` voxels along every axis.

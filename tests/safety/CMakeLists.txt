@@ -20,3 +20,14 @@ if(TARGET i2a)
   add_test(NAME cli.check COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/check_cli_test.sh $<TARGET_FILE:i2a>
                                        $<TARGET_FILE:make_check_inputs>)
 endif()
+
+# The collision check of a CAN arm's serial chain (OpenArm's config):
+# spheres, lever arms, self-collision, IK on the chain.
+if(TARGET i2a_target_can)
+  i2a_add_gtest(safety_chain_arm_test SOURCES chain_arm_check_test.cpp LIBS i2a_safety i2a_target_can)
+endif()
+if(TARGET i2a_target_can)
+  # Its own binary: the counting allocator replaces malloc for the whole program.
+  i2a_add_gtest(safety_chain_zero_allocation_test SOURCES chain_zero_allocation_test.cpp
+    LIBS i2a_safety i2a_target_can ${CMAKE_DL_LIBS})
+endif()

@@ -30,4 +30,12 @@ check usage_robot 2 "--robot: expected panda or fr3" "$i2a" check --scene "$dir/
 check usage_base 2 "--base: expected x,y,z,yaw" "$i2a" check --scene "$dir/scene.ply" "${base[@]}" --chunk "$dir/free.npy" --base 1,2
 check usage_margin 2 "margin must lie in" "$i2a" check --scene "$dir/scene.ply" "${base[@]}" --chunk "$dir/free.npy" --margin 0
 
+# A CAN arm's config: its own chain, spheres and ranges (the Panda's q0 has
+# joint 4 at -2.36, outside OpenArm's [0, 2.4]).
+arm_config="$(dirname "${BASH_SOURCE[0]}")/../../fixtures/can/openarm_v10.conf"
+check arm_config_own_ranges 3 "rejected: joint_limit" "$i2a" check --scene "$dir/scene.ply" "${base[@]}" --chunk "$dir/free.npy" --arm-config "$arm_config" --opening 0.085
+check arm_config_bad_file 1 "q0.txt" "$i2a" check --scene "$dir/scene.ply" "${base[@]}" --chunk "$dir/free.npy" --arm-config "$dir/q0.txt"
+check usage_two_arms 2 "--robot and --arm-config name two arms" "$i2a" check --scene "$dir/scene.ply" "${base[@]}" --chunk "$dir/free.npy" --arm-config "$arm_config" --robot fr3
+check usage_opening 2 "--opening: expected metres in [0, 0.08]" "$i2a" check --scene "$dir/scene.ply" "${base[@]}" --chunk "$dir/free.npy" --opening 0.085
+
 finish

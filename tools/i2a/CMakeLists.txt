@@ -15,6 +15,8 @@ target_link_libraries(i2a PRIVATE i2a_goal)
 # Collision check of action chunks (safety/): i2a check.
 target_sources(i2a PRIVATE check_command.cpp cli_inputs.cpp)
 target_link_libraries(i2a PRIVATE i2a_safety)
+# i2a check --arm-config: a CAN arm's chain and spheres (targets/can/can_arm_model.h).
+target_link_libraries(i2a PRIVATE i2a_target_can)
 
 # 1 kHz loop profiling (control/, targets/): i2a rt-bench.
 target_sources(i2a PRIVATE rt_bench_command.cpp)

@@ -1,13 +1,15 @@
 // i2a check: the collision check of one action chunk (safety/chunk_check.h).
 //
 // usage: i2a check --scene CLOUD(.ply|.npy) --q0 Q.txt --chunk CHUNK.npy
-//                  [--robot panda|fr3] [--base x,y,z,yaw] [--margin M] [--opening W]
+//                  [--robot panda|fr3 | --arm-config ARM.conf] [--base x,y,z,yaw] [--margin M] [--opening W]
 //                  [--quat xyzw|wxyz] [--workspace x0,y0,z0,x1,y1,z1] [--table-z Z | --no-table]
 //                  [--held CLOUD] [--resolution R] [--json OUT]
 // CHUNK: the runtime's output, (1, L, 8) or (L, 8), scene frame: xyz,
 // quaternion (xyzw unless --quat wxyz), openness. Q.txt: the 7 joint angles
 // of the current state (at rest). --opening: the gripper's current opening
-// in metres (default 0.08, open). Defaults: Panda, RLBench base
+// in metres (default: the arm's largest, open). --arm-config: a CAN arm's
+// config (docs/can.md): its chain, spheres, ranges and gripper are checked
+// instead of the Franka's. Defaults: Panda, RLBench base
 // (-0.30, 0, 0.752, yaw 0), margin 0.01 m, table plane at z 0.75, no walls.
 // Exit codes: 0 accepted; 3 rejected (the JSON and one stderr line say why);
 // 1 bad input; 2 usage.
@@ -24,6 +26,8 @@
 #include "safety/chunk_check.h"
 #include "safety/chunk_io.h"
 #include "safety/scene.h"
+#include "targets/can/arm_config.h"
+#include "targets/can/can_arm_model.h"
 #include "tools/i2a/cli_inputs.h"
 #include "tools/i2a/commands.h"
 
@@ -31,8 +35,8 @@ namespace i2a::cli {
 namespace {
 
 constexpr const char* kUsage =
-    "usage: i2a check --scene CLOUD(.ply|.npy) --q0 Q.txt --chunk CHUNK.npy [--robot panda|fr3] [--base x,y,z,yaw]\n"
-    "                 [--margin M] [--opening W] [--quat xyzw|wxyz] [--workspace x0,y0,z0,x1,y1,z1]\n"
+    "usage: i2a check --scene CLOUD(.ply|.npy) --q0 Q.txt --chunk CHUNK.npy [--robot panda|fr3 | --arm-config ARM.conf]\n"
+    "                 [--base x,y,z,yaw] [--margin M] [--opening W] [--quat xyzw|wxyz] [--workspace x0,y0,z0,x1,y1,z1]\n"
     "                 [--table-z Z | --no-table] [--held CLOUD] [--resolution R] [--json OUT]\n"
     "exit: 0 accepted, 3 rejected (JSON and one stderr line say why), 1 bad input, 2 usage\n";
 
@@ -56,11 +60,11 @@ Status write_text(const std::string& path, const std::string& text) {
 }  // namespace
 
 int check_main(int argc, char** argv) {
-  std::string scene_path, q0_path, chunk_path, json_path, held_path;
+  std::string scene_path, q0_path, chunk_path, json_path, held_path, arm_config_path, robot_name;
   safety::SceneOptions scene_options;
   safety::CheckOptions check_options;
   safety::QuaternionLayout layout = safety::QuaternionLayout::kXyzw;
-  double opening = robot::kMaxGripperOpening;
+  double opening = std::nan("");  // default: the arm's largest opening
   std::vector<double> list;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
@@ -84,9 +88,12 @@ int check_main(int argc, char** argv) {
       json_path = v;
     } else if (a == "--held") {
       held_path = v;
+    } else if (a == "--arm-config") {
+      arm_config_path = v;
     } else if (a == "--robot") {
-      if (v == "panda") check_options.model = robot::RobotModel::kPanda;
-      else if (v == "fr3") check_options.model = robot::RobotModel::kFr3;
+      robot_name = v;
+      if (v == "panda") check_options.model = robot::panda_arm();
+      else if (v == "fr3") check_options.model = robot::fr3_arm();
       else return usage_error("--robot: expected panda or fr3, got '" + v + "'");
     } else if (a == "--quat") {
       if (v == "xyzw") layout = safety::QuaternionLayout::kXyzw;
@@ -102,9 +109,7 @@ int check_main(int argc, char** argv) {
     } else if (a == "--margin") {
       if (!parse_number(v, &check_options.margin)) return usage_error("--margin: expected a number of metres");
     } else if (a == "--opening") {
-      if (!parse_number(v, &opening) || opening < 0.0 || opening > robot::kMaxGripperOpening) {
-        return usage_error("--opening: expected metres in [0, 0.08]");
-      }
+      if (!parse_number(v, &opening) || !(opening >= 0.0)) return usage_error("--opening: expected metres, at least 0");
     } else if (a == "--table-z") {
       if (!parse_number(v, &scene_options.table_z)) return usage_error("--table-z: expected a height in metres");
     } else if (a == "--resolution") {
@@ -115,6 +120,22 @@ int check_main(int argc, char** argv) {
   }
   if (scene_path.empty() || q0_path.empty() || chunk_path.empty()) {
     return usage_error("--scene, --q0 and --chunk are required");
+  }
+  if (!arm_config_path.empty()) {
+    if (!robot_name.empty()) return usage_error("--robot and --arm-config name two arms: give one");
+    Result<can::ArmConfig> config = can::read_arm_config(arm_config_path);
+    if (!config.is_ok()) return input_error(config.status().message());
+    Result<robot::ArmModel> arm = can::arm_model_from_config(config.value());
+    if (!arm.is_ok()) return input_error(arm_config_path + ": " + arm.status().message());
+    check_options.model = arm.value();
+  }
+  scene_options.arm = check_options.model;
+  const double widest = check_options.model.max_gripper_opening;
+  if (std::isnan(opening)) opening = widest;
+  if (opening > widest) {
+    char range[96];
+    std::snprintf(range, sizeof range, "--opening: expected metres in [0, %g] (the arm's largest opening)", widest);
+    return usage_error(range);
   }
 
   Result<std::vector<Eigen::Vector3d>> cloud = read_cloud(scene_path);

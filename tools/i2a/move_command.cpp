@@ -153,7 +153,7 @@ int move_main(int argc, char** argv) {
   if (target_name == "franka" && robot_ip.empty()) return usage_error("--target franka needs --robot-ip");
   if (target_name == "franka" && from) return usage_error("--from is for the simulator (the robot is where it is)");
   options.goal = *goal;
-  check_options.model = model;
+  check_options.model = robot::franka_arm(model);
 
   // The target.
   control::MonotonicPacer pacer;

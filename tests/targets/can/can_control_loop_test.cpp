@@ -4,7 +4,9 @@
 // its config): a keypose chunk from rest is followed to its goal on the
 // simulated OpenArm over the socketpair bus, the gripper action of the chunk
 // fires, a joint whose limits are lower than the Franka's is driven inside
-// them, and a bus fault mid-motion ends the run with the safe stop.
+// them, and a bus fault mid-motion ends the run with the safe stop. The
+// collision check (safety/, through control::SafetyPathVerifier) checks the
+// chunks with the arm's own model: its chain and spheres, its IK, its ranges.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -13,6 +15,10 @@
 
 #include "control/chunk_planner.h"
 #include "control/control_loop.h"
+#include "control/safety_path_verifier.h"
+#include "robot/arm_kinematics.h"
+#include "safety/chunk_check.h"
+#include "tests/safety/safety_test_util.h"
 #include "targets/can/can_robot_target.h"
 #include "tests/motion/tick_check.h"
 #include "tests/targets/can/sim_bus.h"
@@ -33,9 +39,8 @@ class KeyposeDriver final : public targets::TickHandler {
     tick_ += elapsed;
     loop_.heartbeat();
     if (tick_ >= 5 && !submitted_) {
-      control::SubmitResult r;
       const std::pair<int, targets::GripperCommand> close{0, targets::GripperCommand{targets::GripperCommand::Kind::kMove, 0.02}};
-      submit_status_ = planner_.submit(std::span<const JointVector>(&goal_, 1), tick_, state.q, &r,
+      submit_status_ = planner_.submit(std::span<const JointVector>(&goal_, 1), tick_, state.q, &submit_result_,
                                        std::span<const std::pair<int, targets::GripperCommand>>(&close, 1));
       submitted_ = true;
     }
@@ -46,6 +51,7 @@ class KeyposeDriver final : public targets::TickHandler {
     return c;
   }
   Status submit_status_;
+  control::SubmitResult submit_result_;
   targets::RobotState last_;
   std::vector<JointVector> commands_;  // every command the loop returned, in order
 
@@ -170,6 +176,69 @@ TEST(CanControlLoop, OwnLowerLimitsAreKeptAndTheFrankaOnesRefused) {
       targets::RobotState after;
       target.value()->read_once(&after);
       EXPECT_EQ(after.q_d[0], driver.commands_[n - 2][0]);  // what the motors were last sent
+    }
+  }
+}
+
+// The keypose chunk through the collision check of the CAN arm's own model
+// (its chain's spheres, lever arms, IK and ranges; the scene in the arm's
+// base frame, the table 2 cm below the base): in free space it is checked,
+// accepted and followed to its goal; with a box where the elbow (link4)
+// passes half-way, the planner refuses it, names the link, and the arm
+// never moves.
+TEST(CanControlLoop, ChunksAreCollisionCheckedWithTheArmsOwnModel) {
+  for (const bool blocked : {false, true}) {
+    SCOPED_TRACE(blocked ? "a box in the elbow's way" : "free space");
+    const ArmConfig c = testing::openarm_config();
+    testing::SimBus bus(c);
+    CanTargetConfig tc;
+    tc.arm = c;
+    tc.transport = bus.host();
+    auto target = CanRobotTarget::create(tc);
+    ASSERT_TRUE(target.is_ok()) << target.status().message();
+    const robot::ArmModel& model = target.value()->model();
+    targets::RobotState s;
+    ASSERT_EQ(target.value()->read_once(&s), targets::TargetError::kNone);
+    const JointVector goal = goal_from(s.q);
+
+    safety::SceneOptions so;
+    so.arm = model;
+    so.base = Eigen::Isometry3d::Identity();
+    so.table_z = -0.02;
+    std::vector<Eigen::Vector3d> cloud;
+    JointVector mid;
+    for (int j = 0; j < robot::kArmDof; ++j) mid[j] = 0.5 * (s.q[j] + goal[j]);
+    const robot::LinkFrames at_mid = robot::arm_forward_kinematics(model, mid);
+    const std::array<double, 3>& elbow = model.chain.spheres[3][0].center;
+    const Eigen::Vector3d box = at_mid.link[4] * Eigen::Vector3d(elbow[0], elbow[1], elbow[2]);
+    if (blocked) safety::testing::add_box(&cloud, box, Eigen::Vector3d(0.04, 0.04, 0.04));
+    cloud.push_back(Eigen::Vector3d(1.0, 1.0, 1.0));  // a scene is never empty: one far point
+    const safety::Scene scene = safety::Scene::build(cloud, s.q, target.value()->gripper_width(), so).value();
+    safety::CheckOptions co;
+    co.model = model;
+    safety::ChunkChecker checker = safety::ChunkChecker::create(scene, co).value();
+    control::SafetyPathVerifier verifier(checker);
+
+    control::ControlLoop loop(control::LoopConfig{model});
+    control::ChunkPlanner planner(loop, control::PlannerConfig{model}, &verifier);
+    KeyposeDriver driver(loop, planner, goal, blocked ? 300 : 4000);
+    ASSERT_EQ(target.value()->run(driver), targets::TargetError::kNone) << target.value()->last_fault().message.data();
+    EXPECT_EQ(verifier.paths_checked(), 1);
+    if (!blocked) {
+      ASSERT_TRUE(driver.submit_status_.is_ok()) << driver.submit_status_.message();
+      EXPECT_TRUE(verifier.last_verdict().accepted) << safety::verdict_summary(verifier.last_verdict());
+      EXPECT_GT(verifier.last_verdict().states_checked, 1);
+      for (int j = 0; j < robot::kArmDof; ++j) EXPECT_NEAR(driver.last_.q_d[j], goal[j], 1e-9) << "joint " << j;
+    } else {
+      EXPECT_FALSE(driver.submit_status_.is_ok());
+      EXPECT_TRUE(driver.submit_result_.rejected);
+      const safety::Verdict& v = verifier.last_verdict();
+      ASSERT_FALSE(v.accepted);
+      EXPECT_EQ(v.reason, safety::Reason::kCollision) << safety::verdict_summary(v);
+      EXPECT_EQ(std::string(v.body).rfind("link", 0), 0u) << v.body;
+      EXPECT_NE(driver.submit_status_.message().find(v.body), std::string::npos) << driver.submit_status_.message();
+      EXPECT_EQ(loop.counters().chunks_switched.load(), 0);
+      for (int j = 0; j < robot::kArmDof; ++j) EXPECT_EQ(driver.last_.q_d[j], s.q[j]) << "joint " << j;
     }
   }
 }

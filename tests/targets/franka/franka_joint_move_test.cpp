@@ -159,7 +159,7 @@ TEST(FrankaJointMove, AKeyposeWithTheCollisionCheckReachesTheGoalOrIsRefused) {
       const safety::Scene scene =
           safety::Scene::build(cloud, state.q, robot::kMaxGripperOpening, safety::testing::test_scene_options()).value();
       safety::CheckOptions check_options;
-      check_options.model = kModel;
+      check_options.model = robot::franka_arm(kModel);
       safety::ChunkChecker checker = safety::ChunkChecker::create(scene, check_options).value();
       control::SafetyPathVerifier verifier(checker);
       control::JointMoveOptions options = move_options(goal);
