@@ -3,7 +3,8 @@
 # goal is reached; usage and range errors; the collision check refuses a
 # path into a box (exit 3, nothing moves) and lets a free one through; a
 # missing scene file names it; --report writes the tick log; the libfranka
-# target without libfranka says how to build it.
+# target without libfranka says how to build it; the CAN target's usage and
+# config errors.
 # usage: move_cli_test.sh I2A_BINARY MAKE_CHECK_INPUTS
 set -u
 i2a=$1
@@ -20,7 +21,18 @@ check move_report_csv 0 "tick,elapsed,chunk,mode,limited" cat "$dir/ticks.csv"
 check move_six_values 2 "--to: expected 7 comma-separated" "$i2a" move --to "0,0,0,0,0,0" --rt off
 check move_nan 2 "--to: expected 7" "$i2a" move --to "0,-0.785,nan,-2.356,0,1.571,0.785" --rt off
 check move_no_goal 2 "--to is required" "$i2a" move --rt off
-check move_bad_target 2 "--target: expected sim or franka" "$i2a" move --target can --to "$near"
+check move_bad_target 2 "--target: expected sim, franka or can" "$i2a" move --target kuka --to "$near"
+# The CAN arm: its config is required and read first; then its bus (an
+# interface that cannot exist here, so a machine with a real arm on can0
+# never moves in a test).
+check move_can_needs_config 2 "--target can needs --arm-config" "$i2a" move --target can --to "$near"
+check move_can_missing_config 1 "arm config '$dir/none.conf': cannot open the file" \
+  "$i2a" move --target can --arm-config "$dir/none.conf" --to "$near"
+check move_can_no_interface 1 "CAN interface 'i2a-none0': no such interface" \
+  "$i2a" move --target can --arm-config "$(dirname "${BASH_SOURCE[0]}")/../../fixtures/can/openarm_v10.conf" \
+  --interface i2a-none0 --to "$near" --rt off
+check move_can_options_alone 2 "--arm-config and --interface are for --target can" \
+  "$i2a" move --interface can0 --to "$near"
 check move_out_of_range 1 "joint 4 = 0.5" "$i2a" move --to "0,-0.785,0,0.5,0,1.571,0.785" --rt off
 check move_into_box 3 "collision check: rejected: collision of" \
   "$i2a" move --to "$(cat "$dir/q_into_box.txt")" --scene "$dir/scene.npy" --rt off

@@ -22,10 +22,10 @@ target_link_libraries(i2a PRIVATE i2a_target_can)
 target_sources(i2a PRIVATE rt_bench_command.cpp)
 target_link_libraries(i2a PRIVATE i2a_control i2a_target_sim)
 
-# One joint motion through the loop on a target (sim, or libfranka where
-# built with -DI2A_WITH_LIBFRANKA=ON): i2a move.
+# One joint motion through the loop on a target (sim, a CAN motor arm, or
+# libfranka where built with -DI2A_WITH_LIBFRANKA=ON): i2a move.
 target_sources(i2a PRIVATE move_command.cpp)
-target_link_libraries(i2a PRIVATE i2a_control_safety)
+target_link_libraries(i2a PRIVATE i2a_control_safety i2a_target_can)
 if(TARGET i2a_target_franka)
   target_link_libraries(i2a PRIVATE i2a_target_franka)
   target_compile_definitions(i2a PRIVATE I2A_WITH_LIBFRANKA)

@@ -1,7 +1,8 @@
 // i2a move: one joint motion on a robot through the project's 1 kHz loop
 // (control/joint_move.h: ChunkPlanner + ControlLoop + the target).
 //
-// usage: i2a move --to q1,..,q7 [--target sim|franka] [--robot-ip IP] [--model panda|fr3]
+// usage: i2a move --to q1,..,q7 [--target sim|franka|can] [--robot-ip IP] [--model panda|fr3]
+//                 [--arm-config FILE] [--interface IF]
 //                 [--rt enforce|try|off] [--cpu N] [--from q1,..,q7] [--timeout S]
 //                 [--scene CLOUD [--base x,y,z,yaw] [--margin M] [--table-z Z | --no-table] [--opening W]]
 //                 [--report TICKS.csv] [--recover]
@@ -9,7 +10,11 @@
 // 1 kHz, starting at --from (default the ready pose). --target franka: the
 // robot at --robot-ip over libfranka (this i2a must be built with
 // -DI2A_WITH_LIBFRANKA=ON); --recover runs libfranka's automatic error
-// recovery first (only on request). --scene: the path is collision-checked
+// recovery first (only on request). --target can: the CAN motor arm of
+// --arm-config (docs/can.md) on its bus (--interface overrides the config's),
+// paced at 1 kHz; its motors are enabled first and, after the motion, hold
+// the goal (they are not disabled: an arm whose motors let go falls).
+// --scene: the path is collision-checked
 // against that cloud (scene frame, base as i2a check) before anything moves.
 // Exit codes: 0 at the goal; 3 refused by the collision check (nothing
 // moved); 1 anything else (the robot's error, a bad file; the last ticks go
@@ -29,6 +34,8 @@
 #include "robot/franka_model.h"
 #include "safety/chunk_check.h"
 #include "safety/scene.h"
+#include "targets/can/arm_config.h"
+#include "targets/can/can_bus_target.h"
 #include "targets/sim/sim_target.h"
 #include "tools/i2a/cli_inputs.h"
 #include "tools/i2a/commands.h"
@@ -40,7 +47,8 @@ namespace i2a::cli {
 namespace {
 
 constexpr const char* kUsage =
-    "usage: i2a move --to q1,..,q7 [--target sim|franka] [--robot-ip IP] [--model panda|fr3]\n"
+    "usage: i2a move --to q1,..,q7 [--target sim|franka|can] [--robot-ip IP] [--model panda|fr3]\n"
+    "                [--arm-config FILE] [--interface IF]\n"
     "                [--rt enforce|try|off] [--cpu N] [--from q1,..,q7] [--timeout S]\n"
     "                [--scene CLOUD [--base x,y,z,yaw] [--margin M] [--table-z Z | --no-table] [--opening W]]\n"
     "                [--report TICKS.csv] [--recover]\n"
@@ -70,7 +78,7 @@ bool to_joints(const std::vector<double>& list, robot::JointVector* q) {
 }  // namespace
 
 int move_main(int argc, char** argv) {
-  std::string target_name = "sim", robot_ip, scene_path, report_path;
+  std::string target_name = "sim", robot_ip, scene_path, report_path, arm_config_path, interface;
   robot::RobotModel model = robot::RobotModel::kPanda;
   control::JointMoveOptions options;
   options.rt = control::RtMode::kTry;
@@ -98,10 +106,16 @@ int move_main(int argc, char** argv) {
       }
       (a == "--to" ? goal : from) = q;
     } else if (a == "--target") {
-      if (!need("target") || (std::strcmp(v, "sim") != 0 && std::strcmp(v, "franka") != 0)) {
-        return usage_error("--target: expected sim or franka");
+      if (!need("target") || (std::strcmp(v, "sim") != 0 && std::strcmp(v, "franka") != 0 && std::strcmp(v, "can") != 0)) {
+        return usage_error("--target: expected sim, franka or can");
       }
       target_name = v;
+    } else if (a == "--arm-config") {
+      if (!need("file")) return usage_error("--arm-config needs a CAN arm config file");
+      arm_config_path = v;
+    } else if (a == "--interface") {
+      if (!need("if")) return usage_error("--interface needs a CAN interface name");
+      interface = v;
     } else if (a == "--robot-ip") {
       if (!need("ip")) return usage_error("--robot-ip needs an address");
       robot_ip = v;
@@ -151,14 +165,38 @@ int move_main(int argc, char** argv) {
   }
   if (!goal) return usage_error("--to is required");
   if (target_name == "franka" && robot_ip.empty()) return usage_error("--target franka needs --robot-ip");
-  if (target_name == "franka" && from) return usage_error("--from is for the simulator (the robot is where it is)");
+  if (target_name != "sim" && from) return usage_error("--from is for the simulator (the robot is where it is)");
+  if (target_name == "can" && arm_config_path.empty()) return usage_error("--target can needs --arm-config");
+  if (target_name != "can" && (!arm_config_path.empty() || !interface.empty())) {
+    return usage_error("--arm-config and --interface are for --target can");
+  }
+  if (target_name == "can" && !scene_path.empty()) {
+    return usage_error("--scene: the collision check of a CAN arm is not available in i2a move yet");
+  }
   options.goal = *goal;
   check_options.model = robot::franka_arm(model);
 
   // The target.
   control::MonotonicPacer pacer;
   std::unique_ptr<targets::RobotTarget> target;
-  if (target_name == "sim") {
+  std::unique_ptr<can::CanBusTarget> can_arm;
+  if (target_name == "can") {
+    auto config = can::read_arm_config(arm_config_path);
+    if (!config.is_ok()) {
+      std::fprintf(stderr, "i2a move: %s\n", config.status().message().c_str());
+      return 1;
+    }
+    if (!interface.empty()) config.value().bus.interface = interface;
+    can::CanBusTargetOptions open_options;
+    open_options.pacer = &pacer;
+    auto opened = can::CanBusTarget::open(config.value(), open_options);
+    if (!opened.is_ok()) {
+      std::fprintf(stderr, "i2a move: %s\n", opened.status().message().c_str());
+      return 1;
+    }
+    can_arm = std::move(opened.value());
+    options.pacer = &pacer;
+  } else if (target_name == "sim") {
     targets::SimConfig sim;
     sim.model = robot::franka_arm(model);
     sim.initial_q = from.value_or(robot::kReadyPose);
@@ -194,6 +232,7 @@ int move_main(int argc, char** argv) {
 #endif
   }
   (void)recover;
+  targets::RobotTarget& robot = can_arm ? static_cast<targets::RobotTarget&>(can_arm->target()) : *target;
 
   // The collision check, when a scene is given: against the cloud taken at
   // the robot's current state.
@@ -207,7 +246,7 @@ int move_main(int argc, char** argv) {
       return 1;
     }
     targets::RobotState state;
-    if (const targets::TargetError e = target->read_once(&state); e != targets::TargetError::kNone) {
+    if (const targets::TargetError e = robot.read_once(&state); e != targets::TargetError::kNone) {
       std::fprintf(stderr, "i2a move: reading the robot state: %s\n", targets::target_error_name(e));
       return 1;
     }
@@ -224,10 +263,10 @@ int move_main(int argc, char** argv) {
     options.verifier = verifier.get();
   }
 
-  const control::JointMoveReport report = control::run_joint_move(*target, options);
+  const control::JointMoveReport report = control::run_joint_move(robot, options);
   if (report.status.is_ok()) {
     std::printf("moved %s (%s) from %s to %s: %lld ticks, %lld missed, %lld commands rate-limited\n",
-                target_name.c_str(), robot::robot_model_name(model), joints(report.start_q).c_str(),
+                target_name.c_str(), robot.model().name_cstr(), joints(report.start_q).c_str(),
                 joints(report.final_q).c_str(), static_cast<long long>(report.ticks),
                 static_cast<long long>(report.missed_ticks), static_cast<long long>(report.limit_interventions));
   } else {
@@ -237,6 +276,9 @@ int move_main(int argc, char** argv) {
       std::fprintf(stderr, "i2a move: libfranka: %s\n", franka->last_error_message().c_str());
     }
 #endif
+    if (can_arm && can_arm->target().last_fault().kind != can::BusFaultKind::kNone) {
+      std::fprintf(stderr, "i2a move: CAN bus: %s\n", can_arm->target().last_fault().message.data());
+    }
   }
   if (!report.status.is_ok() && !report.last_ticks.empty()) {
     const size_t n = std::min<size_t>(5, report.last_ticks.size());
