@@ -20,7 +20,7 @@ constexpr Command kCommands[] = {
     {"register", i2a::cli::register_main, "correspondence-free rigid registration of two PLY clouds"},
     {"check", i2a::cli::check_main, "collision-check an action chunk against a scene before it moves"},
     {"rt-bench", i2a::cli::rt_bench_main, "1 kHz loop wake-up latency next to cyclictest, with inference on the other core"},
-    {"move", i2a::cli::move_main, "one joint motion through the 1 kHz loop on the simulator or a Franka (libfranka)"},
+    {"move", i2a::cli::move_main, "one joint motion through the 1 kHz loop on the simulator, a Franka (libfranka) or a CAN motor arm"},
     {"bench", i2a::cli::bench_main, "per-stage inference timing, GFLOP/s and share of the measured peak"},
     {"demo", i2a::cli::demo_main, "the task end to end on the simulated Franka: episodes, report, flight logs"},
     {"replay", i2a::cli::replay_main, "re-run a demo episode's flight log and check it bit for bit"},

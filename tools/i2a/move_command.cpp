@@ -5,9 +5,11 @@
 //                 [--arm-config FILE] [--interface IF]
 //                 [--rt enforce|try|off] [--cpu N] [--from q1,..,q7] [--timeout S]
 //                 [--scene CLOUD [--base x,y,z,yaw] [--margin M] [--table-z Z | --no-table] [--opening W]]
-//                 [--report TICKS.csv] [--recover]
+//                 [--report TICKS.csv] [--recover] [--sim-missed-ticks N]
 // --target sim (default): the simulated Franka, paced by clock_nanosleep at
-// 1 kHz, starting at --from (default the ready pose). --target franka: the
+// 1 kHz, starting at --from (default the ready pose); like the FCI it stops
+// after 20 consecutive missed ticks (--sim-missed-ticks: another count, for
+// a host without real-time scheduling). --target franka: the
 // robot at --robot-ip over libfranka (this i2a must be built with
 // -DI2A_WITH_LIBFRANKA=ON); --recover runs libfranka's automatic error
 // recovery first (only on request). --target can: the CAN motor arm of
@@ -51,7 +53,7 @@ constexpr const char* kUsage =
     "                [--arm-config FILE] [--interface IF]\n"
     "                [--rt enforce|try|off] [--cpu N] [--from q1,..,q7] [--timeout S]\n"
     "                [--scene CLOUD [--base x,y,z,yaw] [--margin M] [--table-z Z | --no-table] [--opening W]]\n"
-    "                [--report TICKS.csv] [--recover]\n"
+    "                [--report TICKS.csv] [--recover] [--sim-missed-ticks N]\n"
     "exit: 0 at the goal, 3 refused by the collision check, 1 error (robot, file), 2 usage\n";
 
 int usage_error(const std::string& msg) {
@@ -86,6 +88,7 @@ int move_main(int argc, char** argv) {
   safety::SceneOptions scene_options;
   safety::CheckOptions check_options;
   bool recover = false;
+  int sim_missed_ticks = 20;
   std::vector<double> list;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
@@ -157,6 +160,12 @@ int move_main(int argc, char** argv) {
     } else if (a == "--report") {
       if (!need("file")) return usage_error("--report needs a file");
       report_path = v;
+    } else if (a == "--sim-missed-ticks") {
+      double n = 0;
+      if (!need("n") || !parse_number(v, &n) || n < 1 || n > 1e6 || n != std::floor(n)) {
+        return usage_error("--sim-missed-ticks: expected a count of ticks >= 1");
+      }
+      sim_missed_ticks = static_cast<int>(n);
     } else if (a == "--recover") {
       recover = true;
     } else {
@@ -201,6 +210,7 @@ int move_main(int argc, char** argv) {
     sim.model = robot::franka_arm(model);
     sim.initial_q = from.value_or(robot::kReadyPose);
     sim.pacer = &pacer;
+    sim.max_missed_ticks = sim_missed_ticks;
     sim.gripper_initial_width = options.gripper_opening;
     target = std::make_unique<targets::SimTarget>(sim);
     options.pacer = &pacer;
