@@ -179,11 +179,7 @@ int move_main(int argc, char** argv) {
   if (target_name != "can" && (!arm_config_path.empty() || !interface.empty())) {
     return usage_error("--arm-config and --interface are for --target can");
   }
-  if (target_name == "can" && !scene_path.empty()) {
-    return usage_error("--scene: the collision check of a CAN arm is not available in i2a move yet");
-  }
   options.goal = *goal;
-  check_options.model = robot::franka_arm(model);
 
   // The target.
   control::MonotonicPacer pacer;
@@ -243,6 +239,10 @@ int move_main(int argc, char** argv) {
   }
   (void)recover;
   targets::RobotTarget& robot = can_arm ? static_cast<targets::RobotTarget&>(can_arm->target()) : *target;
+  // The check takes the arm from the target: the Franka's capsules, or a
+  // CAN arm's chain and spheres from its config.
+  check_options.model = robot.model();
+  scene_options.arm = robot.model();
 
   // The collision check, when a scene is given: against the cloud taken at
   // the robot's current state.
