@@ -131,6 +131,12 @@ TEST(RegistrationMatrix, BothDirectionsEveryFactorConfidentOnlyWhenRight) {
             ++reasons["refused"];
           }
           const bool right = ea < 1.0 && et < 0.002;
+          // CSV columns: factor, cloud, trial, direction, right, size (m),
+          // rotation error (deg), centroid error (mm), fitness, reverse
+          // fitness, tightness, runner-up rank, rank of the alternative
+          // within 5 deg of the truth (-1: none), runner-up angle (deg),
+          // both-ways gap (deg, mm), verdict (0 confident, 1 ambiguous,
+          // 2 doubtful), polish spread (deg, mm).
           if (std::getenv("I2A_MATRIX_CSV") && r.is_ok()) {
             const RegistrationResult& v = r.value();
             double truth_alt = -1.0;
