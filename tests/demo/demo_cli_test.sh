@@ -8,7 +8,9 @@
 #   - a flipped byte in the log: exit 1 naming the record (checksum);
 #   - bad usage: exit 2; --scene rlbench: exit 1 with the reason;
 #   - with the committed demo policy (when present): one episode through
-#     the C++ runtime, and its replay (the engine re-run bit for bit).
+#     the C++ runtime, and its replay (the engine re-run bit for bit); the
+#     two held-out scenes it is reported to succeed on succeed, on 1 and 2
+#     threads.
 # usage: demo_cli_test.sh I2A_BINARY SOURCE_DIR
 set -u
 i2a=$1
@@ -53,6 +55,17 @@ if [ -f "$policy" ]; then
   cat "$dir/p.txt"
   expect policy_last_line grep -Eq '^success: [01]/1$' <(tail -1 "$dir/p.txt")
   check replay_policy 0 "" "$i2a" replay "$dir/policy/episodes/000000.i2alog"
+  # The policy's reported success (fixtures/demo_policy/training_report.json,
+  # cpp_demo: scenes 14 and 42 of the 50 held-out ones succeed): the whole
+  # task, grasp to retreat, through the runtime, on 2 threads and on 1.
+  for scene in 14 42; do
+    for threads in 2 1; do
+      check "policy_succeeds_scene_${scene}_threads_$threads" 0 "success: 1/1" demo_to "$dir/s$scene-$threads.txt" \
+        --policy "$policy" --episodes 1 --first-index "$scene" --seed 1000 --threads "$threads" --lockstep --rt off \
+        --out "$dir/s$scene-$threads"
+    done
+  done
+  check replay_policy_success 0 "every record matches" "$i2a" replay "$dir/s14-2/episodes/000014.i2alog"
 else
   echo "skip: no $policy (the demo policy is committed by the training part)"
 fi
