@@ -120,13 +120,19 @@ std::string run_case(SplitMix64& rng, const Scene& scene, bool fr3, double openi
     }
   }
   for (int i = 0; i < length && !joint_space; ++i) {
+    // One draw per statement: the order of a call's arguments is the
+    // compiler's (GCC and clang differ), the digest must not depend on it.
     const double reach = rng.below(8) == 0 ? 0.35 : 0.05;
+    const double dx = reach * (2 * rng.uniform() - 1);
+    const double dy = reach * (2 * rng.uniform() - 1);
+    const double dz = reach * (2 * rng.uniform() - 1);
     // Drifting forward and down, towards the boxes and the table.
-    p += Eigen::Vector3d(0.025 + reach * (2 * rng.uniform() - 1), reach * (2 * rng.uniform() - 1),
-                         -0.045 + reach * (2 * rng.uniform() - 1));
+    p += Eigen::Vector3d(0.025 + dx, dy, -0.045 + dz);
     yaw += 0.2 * (2 * rng.uniform() - 1);
-    chunk.push_back(tilted_pose(p, yaw, 0.2 * (2 * rng.uniform() - 1), 0.2 * (2 * rng.uniform() - 1),
-                                rng.below(3) == 0 ? 0.0 : 1.0));
+    const double tilt_x = 0.2 * (2 * rng.uniform() - 1);
+    const double tilt_y = 0.2 * (2 * rng.uniform() - 1);
+    const double openness = rng.below(3) == 0 ? 0.0 : 1.0;
+    chunk.push_back(tilted_pose(p, yaw, tilt_x, tilt_y, openness));
   }
   motion::PathStart start = at_rest(q);
   const double speed = rng.below(2) == 0 ? 0.0 : 0.3 * rng.uniform();
