@@ -21,6 +21,7 @@
 #include "tests/safety/safety_test_util.h"
 #include "targets/can/can_robot_target.h"
 #include "tests/motion/tick_check.h"
+#include "tests/targets/can/keypose_driver.h"
 #include "tests/targets/can/sim_bus.h"
 
 namespace i2a::can {
@@ -28,87 +29,43 @@ namespace {
 
 using robot::JointVector;
 
-// Plays the inference side before each tick: heartbeat, one keypose at tick 5.
-class KeyposeDriver final : public targets::TickHandler {
- public:
-  KeyposeDriver(control::ControlLoop& loop, control::ChunkPlanner& planner, JointVector goal, int64_t ticks)
-      : loop_(loop), planner_(planner), goal_(goal), ticks_(ticks) {
-    commands_.reserve(static_cast<size_t>(ticks) + 16);  // no allocation while the loop runs
-  }
-  targets::JointCommand on_tick(const targets::RobotState& state, int elapsed) noexcept override {
-    tick_ += elapsed;
-    loop_.heartbeat();
-    if (tick_ >= 5 && !submitted_) {
-      const std::pair<int, targets::GripperCommand> close{0, targets::GripperCommand{targets::GripperCommand::Kind::kMove, 0.02}};
-      submit_status_ = planner_.submit(std::span<const JointVector>(&goal_, 1), tick_, state.q, &submit_result_,
-                                       std::span<const std::pair<int, targets::GripperCommand>>(&close, 1));
-      submitted_ = true;
-    }
-    last_ = state;
-    targets::JointCommand c = loop_.on_tick(state, elapsed);
-    if (tick_ >= ticks_) c.motion_finished = true;
-    if (commands_.size() < commands_.capacity()) commands_.push_back(c.q);
-    return c;
-  }
-  Status submit_status_;
-  control::SubmitResult submit_result_;
-  targets::RobotState last_;
-  std::vector<JointVector> commands_;  // every command the loop returned, in order
-
- private:
-  control::ControlLoop& loop_;
-  control::ChunkPlanner& planner_;
-  JointVector goal_;
-  int64_t ticks_, tick_ = 0;
-  bool submitted_ = false;
-};
-
-JointVector goal_from(const JointVector& q) {
-  JointVector g = q;
-  g[0] += 0.3;
-  g[1] += 0.2;
-  g[3] += 0.25;
-  g[5] += 0.1;
-  return g;
-}
+using testing::KeyposeDriver;
+using testing::keypose_goal_from;
 
 TEST(CanControlLoop, KeyposeReachedThroughTheRobotTarget) {
   const ArmConfig c = testing::openarm_config();
   testing::SimBus bus(c);
-  CanTargetConfig tc;
-  tc.arm = c;
-  tc.transport = bus.host();
-  auto target = CanRobotTarget::create(tc);
-  ASSERT_TRUE(target.is_ok()) << target.status().message();
+  auto target = testing::make_target(bus, c);
+  ASSERT_NE(target, nullptr);
   // OpenArm's own joint 4 range, not the Panda's [-3.07, -0.07].
-  const robot::ArmModel& model = target.value()->model();
+  const robot::ArmModel& model = target->model();
   EXPECT_STREQ(model.name_cstr(), "openarm-v10-right");
   EXPECT_EQ(model.lower[3], 0.0);
   EXPECT_EQ(model.upper[3], 2.4);
   EXPECT_EQ(model.max_velocity[0], 8.0);
   targets::RobotState s;
-  ASSERT_EQ(target.value()->read_once(&s), targets::TargetError::kNone);
-  control::ControlLoop loop(control::LoopConfig{model});
+  ASSERT_EQ(target->read_once(&s), targets::TargetError::kNone);
+  control::ControlLoop loop(control::loop_config_for(*target));
   control::ChunkPlanner planner(loop, control::PlannerConfig{model});
-  const JointVector goal = goal_from(s.q);
+  const JointVector goal = keypose_goal_from(s.q);
   ASSERT_GT(goal[3], 1.0);  // joint 4 where the Panda's range does not reach
-  KeyposeDriver driver(loop, planner, goal, 4000);
-  ASSERT_EQ(target.value()->run(driver), targets::TargetError::kNone) << target.value()->last_fault().message.data();
-  ASSERT_TRUE(driver.submit_status_.is_ok()) << driver.submit_status_.message();
+  KeyposeDriver driver(loop, planner, goal, {4000, 0, true});
+  ASSERT_EQ(target->run(driver), targets::TargetError::kNone) << target->last_fault().message.data();
+  ASSERT_TRUE(driver.submit_status.is_ok()) << driver.submit_status.message();
   EXPECT_EQ(loop.counters().chunks_switched.load(), 1);
   EXPECT_EQ(loop.counters().limit_interventions.load(), 0);
   for (int j = 0; j < robot::kArmDof; ++j) {
-    EXPECT_NEAR(driver.last_.q_d[j], goal[j], 1e-9) << "joint " << j;
-    EXPECT_NEAR(driver.last_.q[j], goal[j], 0.01) << "joint " << j;  // the motors settle on their PD gains
+    EXPECT_NEAR(driver.last.q_d[j], goal[j], 1e-9) << "joint " << j;
+    EXPECT_NEAR(driver.last.q[j], goal[j], 0.01) << "joint " << j;  // the motors settle on their PD gains
   }
   // The chunk's gripper action waits in the loop's mailbox for the gripper thread.
   const targets::GripperCommand* front = loop.gripper_commands().front();
   ASSERT_NE(front, nullptr);
   const targets::GripperCommand g = *front;
   loop.gripper_commands().pop();
-  EXPECT_EQ(target.value()->gripper(g), targets::TargetError::kNone);
-  EXPECT_NEAR(target.value()->gripper_width(), 0.02, 0.003);
-  const motion::testing::TickCheck check = motion::testing::check_ticks(model, driver.commands_);
+  EXPECT_EQ(target->gripper(g), targets::TargetError::kNone);
+  EXPECT_NEAR(target->gripper_width(), 0.02, 0.003);
+  const motion::testing::TickCheck check = motion::testing::check_ticks(model, driver.commands);
   EXPECT_TRUE(check.inside()) << check.describe();
 }
 
@@ -132,17 +89,14 @@ TEST(CanControlLoop, OwnLowerLimitsAreKeptAndTheFrankaOnesRefused) {
     SCOPED_TRACE(own ? "the CAN arm's own limits" : "the Panda's velocity, acceleration and jerk limits");
     const ArmConfig c = slow_joint_1();
     testing::SimBus bus(c);
-    CanTargetConfig tc;
-    tc.arm = c;
-    tc.transport = bus.host();
-    auto target = CanRobotTarget::create(tc);
-    ASSERT_TRUE(target.is_ok()) << target.status().message();
-    const robot::ArmModel& model = target.value()->model();
+    auto target = testing::make_target(bus, c);
+    ASSERT_NE(target, nullptr);
+    const robot::ArmModel& model = target->model();
     ASSERT_EQ(model.max_velocity[0], 0.5);
     ASSERT_EQ(model.max_acceleration[0], 2.0);
     ASSERT_EQ(model.max_jerk[0], 100.0);
     targets::RobotState s;
-    ASSERT_EQ(target.value()->read_once(&s), targets::TargetError::kNone);
+    ASSERT_EQ(target->read_once(&s), targets::TargetError::kNone);
     robot::ArmModel franka_speed = model;
     franka_speed.max_velocity = robot::panda_arm().max_velocity;
     franka_speed.max_acceleration = robot::panda_arm().max_acceleration;
@@ -153,29 +107,29 @@ TEST(CanControlLoop, OwnLowerLimitsAreKeptAndTheFrankaOnesRefused) {
     control::ChunkPlanner planner(loop, control::PlannerConfig{driven});
     JointVector goal = s.q;
     goal[0] += 0.6;  // inside both ranges
-    KeyposeDriver driver(loop, planner, goal, 5000);
-    const targets::TargetError e = target.value()->run(driver);
-    ASSERT_TRUE(driver.submit_status_.is_ok()) << driver.submit_status_.message();
+    KeyposeDriver driver(loop, planner, goal, {5000, 0, true});
+    const targets::TargetError e = target->run(driver);
+    ASSERT_TRUE(driver.submit_status.is_ok()) << driver.submit_status.message();
     if (own) {
-      ASSERT_EQ(e, targets::TargetError::kNone) << target.value()->last_fault().message.data();
-      EXPECT_NEAR(driver.last_.q_d[0], goal[0], 1e-9);
-      const motion::testing::TickCheck check = motion::testing::check_ticks(model, driver.commands_);
+      ASSERT_EQ(e, targets::TargetError::kNone) << target->last_fault().message.data();
+      EXPECT_NEAR(driver.last.q_d[0], goal[0], 1e-9);
+      const motion::testing::TickCheck check = motion::testing::check_ticks(model, driver.commands);
       EXPECT_TRUE(check.inside()) << check.describe();
       double fastest = 0.0;
-      for (size_t k = 1; k < driver.commands_.size(); ++k) {
-        fastest = std::max(fastest, std::fabs(driver.commands_[k][0] - driver.commands_[k - 1][0]) / 1e-3);
+      for (size_t k = 1; k < driver.commands.size(); ++k) {
+        fastest = std::max(fastest, std::fabs(driver.commands[k][0] - driver.commands[k - 1][0]) / 1e-3);
       }
       EXPECT_LE(fastest, 0.5);
       EXPECT_GT(fastest, 0.3);  // the limit is used, not a much slower one
     } else {
       EXPECT_EQ(e, targets::TargetError::kJointMotionGeneratorVelocityLimitsViolation);
       // The refused command is the last one the loop returned; the one before it is the last sent.
-      ASSERT_GE(driver.commands_.size(), 2u);
-      const size_t n = driver.commands_.size();
-      EXPECT_GT(std::fabs(driver.commands_[n - 1][0] - driver.commands_[n - 2][0]) / 1e-3, 0.5);
+      ASSERT_GE(driver.commands.size(), 2u);
+      const size_t n = driver.commands.size();
+      EXPECT_GT(std::fabs(driver.commands[n - 1][0] - driver.commands[n - 2][0]) / 1e-3, 0.5);
       targets::RobotState after;
-      target.value()->read_once(&after);
-      EXPECT_EQ(after.q_d[0], driver.commands_[n - 2][0]);  // what the motors were last sent
+      target->read_once(&after);
+      EXPECT_EQ(after.q_d[0], driver.commands[n - 2][0]);  // what the motors were last sent
     }
   }
 }
@@ -191,15 +145,12 @@ TEST(CanControlLoop, ChunksAreCollisionCheckedWithTheArmsOwnModel) {
     SCOPED_TRACE(blocked ? "a box in the elbow's way" : "free space");
     const ArmConfig c = testing::openarm_config();
     testing::SimBus bus(c);
-    CanTargetConfig tc;
-    tc.arm = c;
-    tc.transport = bus.host();
-    auto target = CanRobotTarget::create(tc);
-    ASSERT_TRUE(target.is_ok()) << target.status().message();
-    const robot::ArmModel& model = target.value()->model();
+    auto target = testing::make_target(bus, c);
+    ASSERT_NE(target, nullptr);
+    const robot::ArmModel& model = target->model();
     targets::RobotState s;
-    ASSERT_EQ(target.value()->read_once(&s), targets::TargetError::kNone);
-    const JointVector goal = goal_from(s.q);
+    ASSERT_EQ(target->read_once(&s), targets::TargetError::kNone);
+    const JointVector goal = keypose_goal_from(s.q);
 
     safety::SceneOptions so;
     so.arm = model;
@@ -213,32 +164,32 @@ TEST(CanControlLoop, ChunksAreCollisionCheckedWithTheArmsOwnModel) {
     const Eigen::Vector3d box = at_mid.link[4] * Eigen::Vector3d(elbow[0], elbow[1], elbow[2]);
     if (blocked) safety::testing::add_box(&cloud, box, Eigen::Vector3d(0.04, 0.04, 0.04));
     cloud.push_back(Eigen::Vector3d(1.0, 1.0, 1.0));  // a scene is never empty: one far point
-    const safety::Scene scene = safety::Scene::build(cloud, s.q, target.value()->gripper_width(), so).value();
+    const safety::Scene scene = safety::Scene::build(cloud, s.q, target->gripper_width(), so).value();
     safety::CheckOptions co;
     co.model = model;
     safety::ChunkChecker checker = safety::ChunkChecker::create(scene, co).value();
     control::SafetyPathVerifier verifier(checker);
 
-    control::ControlLoop loop(control::LoopConfig{model});
+    control::ControlLoop loop(control::loop_config_for(*target));
     control::ChunkPlanner planner(loop, control::PlannerConfig{model}, &verifier);
-    KeyposeDriver driver(loop, planner, goal, blocked ? 300 : 4000);
-    ASSERT_EQ(target.value()->run(driver), targets::TargetError::kNone) << target.value()->last_fault().message.data();
+    KeyposeDriver driver(loop, planner, goal, {blocked ? 300 : 4000, 0, true});
+    ASSERT_EQ(target->run(driver), targets::TargetError::kNone) << target->last_fault().message.data();
     EXPECT_EQ(verifier.paths_checked(), 1);
     if (!blocked) {
-      ASSERT_TRUE(driver.submit_status_.is_ok()) << driver.submit_status_.message();
+      ASSERT_TRUE(driver.submit_status.is_ok()) << driver.submit_status.message();
       EXPECT_TRUE(verifier.last_verdict().accepted) << safety::verdict_summary(verifier.last_verdict());
       EXPECT_GT(verifier.last_verdict().states_checked, 1);
-      for (int j = 0; j < robot::kArmDof; ++j) EXPECT_NEAR(driver.last_.q_d[j], goal[j], 1e-9) << "joint " << j;
+      for (int j = 0; j < robot::kArmDof; ++j) EXPECT_NEAR(driver.last.q_d[j], goal[j], 1e-9) << "joint " << j;
     } else {
-      EXPECT_FALSE(driver.submit_status_.is_ok());
-      EXPECT_TRUE(driver.submit_result_.rejected);
+      EXPECT_FALSE(driver.submit_status.is_ok());
+      EXPECT_TRUE(driver.submit_result.rejected);
       const safety::Verdict& v = verifier.last_verdict();
       ASSERT_FALSE(v.accepted);
       EXPECT_EQ(v.reason, safety::Reason::kCollision) << safety::verdict_summary(v);
       EXPECT_EQ(std::string(v.body).rfind("link", 0), 0u) << v.body;
-      EXPECT_NE(driver.submit_status_.message().find(v.body), std::string::npos) << driver.submit_status_.message();
+      EXPECT_NE(driver.submit_status.message().find(v.body), std::string::npos) << driver.submit_status.message();
       EXPECT_EQ(loop.counters().chunks_switched.load(), 0);
-      for (int j = 0; j < robot::kArmDof; ++j) EXPECT_EQ(driver.last_.q_d[j], s.q[j]) << "joint " << j;
+      for (int j = 0; j < robot::kArmDof; ++j) EXPECT_EQ(driver.last.q_d[j], s.q[j]) << "joint " << j;
     }
   }
 }
@@ -250,18 +201,15 @@ TEST(CanControlLoop, BusFaultMidMotionStopsSafely) {
   f.motor = 2;
   f.after_commands = 600;
   testing::SimBus bus(c, f);
-  CanTargetConfig tc;
-  tc.arm = c;
-  tc.transport = bus.host();
-  auto target = CanRobotTarget::create(tc);
-  ASSERT_TRUE(target.is_ok()) << target.status().message();
+  auto target = testing::make_target(bus, c);
+  ASSERT_NE(target, nullptr);
   targets::RobotState s;
-  ASSERT_EQ(target.value()->read_once(&s), targets::TargetError::kNone);
-  control::ControlLoop loop(control::LoopConfig{target.value()->model()});
-  control::ChunkPlanner planner(loop, control::PlannerConfig{target.value()->model()});
-  KeyposeDriver driver(loop, planner, goal_from(s.q), 4000);
-  EXPECT_EQ(target.value()->run(driver), targets::TargetError::kControlError);
-  EXPECT_EQ(target.value()->last_fault().kind, BusFaultKind::kMotorError);
+  ASSERT_EQ(target->read_once(&s), targets::TargetError::kNone);
+  control::ControlLoop loop(control::loop_config_for(*target));
+  control::ChunkPlanner planner(loop, control::PlannerConfig{target->model()});
+  KeyposeDriver driver(loop, planner, keypose_goal_from(s.q), {4000, 0, true});
+  EXPECT_EQ(target->run(driver), targets::TargetError::kControlError);
+  EXPECT_EQ(target->last_fault().kind, BusFaultKind::kMotorError);
   const SimulatedMotors& sim = bus.finish();
   for (size_t i = 0; i < sim.motor_count(); ++i) {
     EXPECT_EQ(sim.motor(i).last_kinds[0], ReceivedKind::kDisable) << i;

@@ -19,6 +19,7 @@
 #include "control/control_loop.h"
 #include "targets/can/can_robot_target.h"
 #include "tests/motion/tick_check.h"
+#include "tests/targets/can/keypose_driver.h"
 #include "tests/targets/can/sim_bus.h"
 
 namespace i2a::can {
@@ -42,50 +43,8 @@ class GappyPacer final : public targets::TickPacer {
   double share_;
 };
 
-// The inference side: heartbeats, one keypose at call 5; the run ends once
-// the loop's command has rested on the goal (within 1e-9 rad: the path's
-// end) for 50 calls, or after `max_calls`.
-class KeyposeDriver final : public targets::TickHandler {
- public:
-  KeyposeDriver(control::ControlLoop& loop, control::ChunkPlanner& planner, JointVector goal, int64_t max_calls)
-      : loop_(loop), planner_(planner), goal_(goal), max_calls_(max_calls) {
-    commands_.reserve(static_cast<size_t>(max_calls) + 16);  // no allocation while the loop runs
-  }
-  targets::JointCommand on_tick(const targets::RobotState& state, int elapsed) noexcept override {
-    ++calls_;
-    loop_.heartbeat();
-    if (calls_ == 5) {
-      control::SubmitResult r;
-      submit_status_ = planner_.submit(std::span<const JointVector>(&goal_, 1), loop_.status().tick, state.q, &r);
-    }
-    targets::JointCommand c = loop_.on_tick(state, elapsed);
-    commands_.push_back(c.q);
-    double off = 0.0;
-    for (int j = 0; j < robot::kArmDof; ++j) off = std::max(off, std::fabs(c.q[j] - goal_[j]));
-    at_goal_calls_ = off < 1e-9 ? at_goal_calls_ + 1 : 0;
-    if (at_goal_calls_ == 50 && reached_call_ < 0) reached_call_ = calls_;
-    if (reached_call_ >= 0 || calls_ >= max_calls_) c.motion_finished = true;
-    return c;
-  }
-  Status submit_status_;
-  std::vector<JointVector> commands_;  // every command the loop returned, in order
-  int64_t reached_call_ = -1;          // the call at which the command had rested on the goal for 50 calls
-
- private:
-  control::ControlLoop& loop_;
-  control::ChunkPlanner& planner_;
-  JointVector goal_;
-  int64_t max_calls_, calls_ = 0, at_goal_calls_ = 0;
-};
-
-JointVector goal_from(const JointVector& q) {
-  JointVector g = q;
-  g[0] += 0.3;
-  g[1] += 0.2;
-  g[3] += 0.25;
-  g[5] += 0.1;
-  return g;
-}
+using testing::KeyposeDriver;
+using testing::keypose_goal_from;
 
 struct KeyposeRun {
   targets::TargetError error = targets::TargetError::kNone;
@@ -101,39 +60,34 @@ KeyposeRun run_keypose(double gappy_share, targets::GapBehaviour gaps, uint64_t 
   const ArmConfig c = testing::openarm_config();
   testing::SimBus bus(c);
   GappyPacer pacer(seed, gappy_share);
-  CanTargetConfig tc;
-  tc.arm = c;
-  tc.transport = bus.host();
-  tc.pacer = &pacer;
-  tc.max_missed_ticks = 1000000;  // gaps are the point here, not a fault
-  auto target = CanRobotTarget::create(tc);
-  EXPECT_TRUE(target.is_ok()) << target.status().message();
+  // Gaps are the point here, not a fault: no stop after 20 missed ticks.
+  auto target = testing::make_target(bus, c, &pacer, 1000000);
   KeyposeRun out;
-  if (!target.is_ok()) return out;
-  EXPECT_EQ(target.value()->gap_behaviour(), targets::GapBehaviour::kHolds);
+  if (target == nullptr) return out;
+  EXPECT_EQ(target->gap_behaviour(), targets::GapBehaviour::kHolds);
   targets::RobotState s;
-  EXPECT_EQ(target.value()->read_once(&s), targets::TargetError::kNone);
-  control::LoopConfig loop_config = control::loop_config_for(*target.value());
+  EXPECT_EQ(target->read_once(&s), targets::TargetError::kNone);
+  control::LoopConfig loop_config = control::loop_config_for(*target);
   loop_config.gaps = gaps;
   control::ControlLoop loop(loop_config);
   control::ChunkPlanner planner(loop, control::PlannerConfig{loop_config.model});
-  const JointVector goal = goal_from(s.q);
-  KeyposeDriver driver(loop, planner, goal, 6000);
-  out.error = target.value()->run(driver);
-  EXPECT_TRUE(driver.submit_status_.is_ok()) << driver.submit_status_.message();
-  out.reached_call = driver.reached_call_;
-  out.calls = static_cast<int64_t>(driver.commands_.size());
+  const JointVector goal = keypose_goal_from(s.q);
+  KeyposeDriver driver(loop, planner, goal, {6000, 50, false});
+  out.error = target->run(driver);
+  EXPECT_TRUE(driver.submit_status.is_ok()) << driver.submit_status.message();
+  out.reached_call = driver.reached_call;
+  out.calls = static_cast<int64_t>(driver.commands.size());
   out.periods = pacer.periods;
   out.rejoins = loop.counters().rejoins.load();
   out.limited = loop.counters().limit_interventions.load();
   out.missed = loop.counters().missed_ticks.load();
-  for (const JointVector& q : driver.commands_) {
+  for (const JointVector& q : driver.commands) {
     double off = 0.0;
     for (int j = 0; j < robot::kArmDof; ++j) off = std::max(off, std::fabs(q[j] - goal[j]));
     out.closest = std::min(out.closest, off);
   }
-  out.check = motion::testing::check_ticks(loop_config.model, driver.commands_);
-  out.commands = driver.commands_;
+  out.check = motion::testing::check_ticks(loop_config.model, driver.commands);
+  out.commands = driver.commands;
   return out;
 }
 

@@ -73,17 +73,14 @@ TEST(CanZeroAllocation, TargetMotion) {
   if (!I2A_COUNTING_ALLOCATOR) GTEST_SKIP() << "counting allocator disabled under sanitizers";
   const ArmConfig c = testing::openarm_config();
   testing::SimBus bus(c);
-  CanTargetConfig tc;
-  tc.arm = c;
-  tc.transport = bus.host();
-  auto target = CanRobotTarget::create(tc);
-  ASSERT_TRUE(target.is_ok()) << target.status().message();
+  auto target = testing::make_target(bus, c);
+  ASSERT_NE(target, nullptr);
   HoldHandler h;
   g_allocations.store(0);
   g_counting.store(true);
-  const targets::TargetError e = target.value()->run(h);
+  const targets::TargetError e = target->run(h);
   g_counting.store(false);
-  EXPECT_EQ(e, targets::TargetError::kNone) << target.value()->last_fault().message.data();
+  EXPECT_EQ(e, targets::TargetError::kNone) << target->last_fault().message.data();
   EXPECT_EQ(g_allocations.load(), 0);
 }
 

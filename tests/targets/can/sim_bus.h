@@ -10,6 +10,7 @@
 #include <thread>
 
 #include "targets/can/arm_config.h"
+#include "targets/can/can_robot_target.h"
 #include "targets/can/simulated_motors.h"
 #include "targets/can/socketpair_transport.h"
 #include "tests/test_paths.h"
@@ -55,5 +56,22 @@ class SimBus {
   std::unique_ptr<SimulatedMotors> sim_;
   std::thread thread_;
 };
+
+// A CanRobotTarget on `bus`, its motors enabled; nullptr (and a test
+// failure naming the reason) when it cannot be created.
+inline std::unique_ptr<CanRobotTarget> make_target(SimBus& bus, const ArmConfig& config,
+                                                   targets::TickPacer* pacer = nullptr, int max_missed_ticks = 20) {
+  CanTargetConfig tc;
+  tc.arm = config;
+  tc.transport = bus.host();
+  tc.pacer = pacer;
+  tc.max_missed_ticks = max_missed_ticks;
+  auto target = CanRobotTarget::create(tc);
+  if (!target.is_ok()) {
+    ADD_FAILURE() << target.status().message();
+    return nullptr;
+  }
+  return std::move(target.value());
+}
 
 }  // namespace i2a::can::testing
