@@ -42,6 +42,7 @@
 #include "targets/can/can_bus_target.h"
 #include "targets/can/can_robot_target.h"
 #include "targets/can/socketpair_transport.h"
+#include "tests/targets/can/keypose_driver.h"
 #include "tests/targets/can/sim_motors_process.h"
 #include "tests/targets/can/vm_tick_timing.h"
 #include "targets/can/interface_state.h"
@@ -425,11 +426,7 @@ TEST(CanVcan, PacedControlLoopTiming) {
   ASSERT_TRUE(target.is_ok()) << target.status().message();
   targets::RobotState s;
   ASSERT_EQ(target.value()->read_once(&s), targets::TargetError::kNone);
-  robot::JointVector goal = s.q;
-  goal[0] += 0.3;
-  goal[1] += 0.2;
-  goal[3] += 0.25;
-  goal[5] += 0.1;
+  const robot::JointVector goal = testing::keypose_goal_from(s.q);
   control::ControlLoop loop(control::loop_config_for(*target.value()));
   control::PlannerConfig planner_config{target.value()->model()};
   // A switch tick far enough ahead that an emulator stall rarely makes the chunk stale.
