@@ -6,8 +6,15 @@
 namespace i2a::model_format {
 
 const char* architecture_name(Architecture a) {
-  return a == Architecture::kImagine2Act ? "imagine2act" : "diffuser_actor";
+  switch (a) {
+    case Architecture::kImagine2Act: return "imagine2act";
+    case Architecture::kDiffuserActor: return "diffuser_actor";
+    case Architecture::kImagine2ActVectorToken: return "imagine2act_vector_token";
+  }
+  return "unknown";
 }
+
+uint16_t format_minor_for(Architecture a) { return a == Architecture::kImagine2ActVectorToken ? 1 : 0; }
 
 PolicyConfig paper_config() {
   PolicyConfig c;

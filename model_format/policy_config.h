@@ -14,10 +14,21 @@
 
 namespace i2a::model_format {
 
-enum class Architecture : uint8_t { kImagine2Act, kDiffuserActor };
+// kImagine2ActVectorToken is this project's variant (format 1.1): the
+// official transformation token plus a vector encoder of all 12 numbers of
+// T_obj, added to it (SPEC.md §3.3, docs/training.md "The vector token").
+enum class Architecture : uint8_t { kImagine2Act, kDiffuserActor, kImagine2ActVectorToken };
 enum class QuaternionOrder : uint8_t { kXyzw, kWxyz };
 
-const char* architecture_name(Architecture a);  // "imagine2act", "diffuser_actor"
+// "imagine2act", "diffuser_actor", "imagine2act_vector_token"
+const char* architecture_name(Architecture a);
+// The format minor version a file of this architecture is written with
+// (0 for the official architectures, so their files stay 1.0).
+uint16_t format_minor_for(Architecture a);
+
+// T_obj's translation is multiplied by this before the vector encoder
+// (metres to decimetres; exact in float32).
+inline constexpr float kVectorTokenTranslationScale = 10.0f;
 
 struct DiffusionConfig {
   uint32_t train_timesteps = 100;
@@ -72,7 +83,8 @@ struct PolicyConfig {
   std::string source_name;
   std::string source_sha256;
 
-  bool has_transformation_token() const { return architecture == Architecture::kImagine2Act; }
+  bool has_transformation_token() const { return architecture != Architecture::kDiffuserActor; }
+  bool has_vector_token() const { return architecture == Architecture::kImagine2ActVectorToken; }
   uint32_t head_dim() const { return embedding_dim / num_heads; }
   // Context tokens per camera = (H/8) * (W/8): the FPN level res3.
   uint32_t tokens_per_camera() const { return (image_height / 8) * (image_width / 8); }

@@ -395,6 +395,10 @@ Result<std::unique_ptr<PolicyFile>> PolicyFile::parse(std::unique_ptr<PolicyFile
   I2A_RETURN_IF_ERROR(parse_metadata(b, s, load<uint64_t>(b + kOffMetadataCount), &file->metadata_));
   I2A_RETURN_IF_ERROR(parse_table(b, s, load<uint64_t>(b + kOffTableOffset), load<uint64_t>(b + kOffTensorCount), &file->tensors_));
   I2A_RETURN_IF_ERROR(metadata_to_config(file->metadata_, &file->config_));
+  if (s.version_minor < format_minor_for(file->config_.architecture))
+    return fail(std::string("metadata 'general.architecture': '") + architecture_name(file->config_.architecture) +
+                "' needs format 1." + std::to_string(format_minor_for(file->config_.architecture)) + ", the file says 1." +
+                std::to_string(s.version_minor));
   I2A_RETURN_IF_ERROR(check_layout(file->config_, file->tensors_));
   if (options.check_finite) I2A_RETURN_IF_ERROR(check_finite(file->tensors_));
   return file;

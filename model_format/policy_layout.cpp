@@ -110,6 +110,10 @@ std::vector<ExpectedTensor> expected_tensors(const PolicyConfig& c) {
     b.linear("encoder.transform_scalar_encoder.2", f, f);
     b.linear("encoder.transform_len_agg", 1, 12);
   }
+  if (c.has_vector_token()) {
+    b.linear("encoder.transform_vector_encoder.0", f, 12);
+    b.linear("encoder.transform_vector_encoder.2", f, f);
+  }
 
   const std::string h = "prediction_head.";
   b.linear(h + "traj_encoder", f, 9);

@@ -140,9 +140,11 @@ KeySpec array_key(const char* key, ValueType type, Access access) {
 const std::vector<KeySpec>& key_table() {
   static const std::vector<KeySpec> table = [] {
     std::vector<KeySpec> t;
-    t.push_back(choice_key("general.architecture", {"imagine2act", "diffuser_actor"},
-                           [](const PolicyConfig& c) { return c.architecture == Architecture::kImagine2Act ? size_t{0} : size_t{1}; },
-                           [](PolicyConfig* c, size_t i) { c->architecture = i == 0 ? Architecture::kImagine2Act : Architecture::kDiffuserActor; }));
+    // Index = the enum's value; "imagine2act_vector_token" needs format 1.1
+    // (checked by the reader against the header's minor version).
+    t.push_back(choice_key("general.architecture", {"imagine2act", "diffuser_actor", "imagine2act_vector_token"},
+                           [](const PolicyConfig& c) { return static_cast<size_t>(c.architecture); },
+                           [](PolicyConfig* c, size_t i) { c->architecture = static_cast<Architecture>(i); }));
     t.push_back(string_key("general.exporter_version", [](PolicyConfig& c) -> std::string& { return c.exporter_version; }));
     t.push_back(string_key("general.source_name", [](PolicyConfig& c) -> std::string& { return c.source_name; }));
     t.push_back(string_key("general.source_sha256", [](PolicyConfig& c) -> std::string& { return c.source_sha256; }));

@@ -4,6 +4,7 @@
 #include <unistd.h>
 #include <xxhash.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <cstdio>
 #include <cstring>
@@ -29,6 +30,18 @@ void store(std::vector<uint8_t>* out, size_t at, T v) {
 }
 
 void pad_to_alignment(std::vector<uint8_t>* out) { out->resize(align_up(out->size()), 0); }
+
+// The lowest minor version that can hold these entries (SPEC §5): 1.1 only
+// for the vector-token architecture, so every 1.0 file is written as before.
+uint16_t minor_version_for(const std::vector<RawMetadata>& metadata) {
+  static const std::string vector_token = architecture_name(Architecture::kImagine2ActVectorToken);
+  for (const RawMetadata& m : metadata) {
+    if (m.key == "general.architecture" && m.value.size() == vector_token.size() &&
+        std::equal(m.value.begin(), m.value.end(), vector_token.begin()))
+      return format_minor_for(Architecture::kImagine2ActVectorToken);
+  }
+  return 0;
+}
 
 }  // namespace
 
@@ -72,7 +85,7 @@ std::vector<uint8_t> serialize_policy(const std::vector<RawMetadata>& metadata, 
 
   std::memcpy(out.data() + kOffMagic, kMagic, sizeof kMagic);
   store<uint16_t>(&out, kOffVersionMajor, kVersionMajor);
-  store<uint16_t>(&out, kOffVersionMinor, kVersionMinor);
+  store<uint16_t>(&out, kOffVersionMinor, minor_version_for(metadata));
   store<uint32_t>(&out, kOffByteOrderMark, kByteOrderMark);
   store<uint32_t>(&out, kOffHeaderSize, kHeaderSize);
   store<uint32_t>(&out, kOffAlignment, kAlignment);

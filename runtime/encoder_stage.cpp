@@ -133,6 +133,14 @@ void run_encoder(EngineCore& core, const PolicyInputs& in, const InjectedDecisio
         for (int64_t i = 0; i < 12; ++i) buf.e_a[f * 12 + i] = buf.e_o[i * F + f];
       float* token = buf.adaln_grip + (b * d.grip_tokens + d.nhist) * F;
       linear(ctx, w.transform_len_agg, buf.e_a, 12, F, token, 1);
+      if (d.vector_token) {
+        // This project's variant: all 12 numbers through one MLP (the
+        // translation in decimetres), added to the official token.
+        for (int i = 9; i < 12; ++i) v[i] *= model_format::kVectorTokenTranslationScale;
+        linear(ctx, w.transform_vec0, v, 12, 1, buf.e_q, F, /*relu=*/true);
+        linear(ctx, w.transform_vec2, buf.e_q, F, 1, buf.e_o, F);
+        for (int64_t f = 0; f < F; ++f) token[f] = token[f] + buf.e_o[f];
+      }
     }
   }
   emit(obs, "adaln_gripper_feats", {B, d.grip_tokens, F}, 0, buf.adaln_grip, B * d.grip_tokens * F);

@@ -33,7 +33,7 @@ struct Dims {
   int64_t T = 0, steps = 0, step_ratio = 1;
   int64_t width = 0;                     // backbone stem width
   int64_t max_act = 0, max_cols = 0;     // backbone buffer sizes (floats)
-  bool instr = false, token = false;
+  bool instr = false, token = false, vector_token = false;
 };
 
 struct Buffers {

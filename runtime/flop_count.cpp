@@ -54,6 +54,7 @@ StageFlops count_flops(const model_format::PolicyConfig& c, int64_t B, int64_t L
   }
   for (uint32_t i = 0; i < c.gripper_context_layers; ++i) enc += attn_ffw(f, nh, n, true, false);
   if (c.has_transformation_token()) enc += gemm(12, f, 1) + gemm(12, f, f) + gemm(f, 1, 12);
+  if (c.has_vector_token()) enc += gemm(1, f, 12) + gemm(1, f, f);
   // Hoisted for the head: language and context K/V, the gripper MLP.
   enc += static_cast<double>(c.lang_attention_layers) * gemm(tok, 2 * f, f) * (c.use_instruction ? 1 : 0);
   enc += static_cast<double>(c.cross_attn_layers) * gemm(n, 2 * f, f);

@@ -178,6 +178,10 @@ Status WeightBinder::bind(ModelWeights* w) {
     I2A_RETURN_IF_ERROR(linear("encoder.transform_scalar_encoder.2", f, f, true, &w->transform_enc2));
     I2A_RETURN_IF_ERROR(linear("encoder.transform_len_agg", 1, 12, true, &w->transform_len_agg));
   }
+  if (c.has_vector_token()) {
+    I2A_RETURN_IF_ERROR(linear("encoder.transform_vector_encoder.0", f, 12, true, &w->transform_vec0));
+    I2A_RETURN_IF_ERROR(linear("encoder.transform_vector_encoder.2", f, f, true, &w->transform_vec2));
+  }
 
   const std::string h = "prediction_head.";
   const int64_t gripper_tokens = c.nhist + (c.has_transformation_token() ? 1 : 0);

@@ -84,6 +84,7 @@ struct ModelWeights {
   LinearW instruction_encoder;
   std::vector<ParallelLayerW> vl_attention;
   LinearW transform_enc0, transform_enc2, transform_len_agg;
+  LinearW transform_vec0, transform_vec2;  // the vector-token variant only
   // Head.
   LinearW traj_encoder, time_emb1, time_emb3, gripper_emb0, gripper_emb2;
   std::vector<ParallelLayerW> traj_lang;

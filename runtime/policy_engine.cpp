@@ -90,6 +90,7 @@ Status Engine::prepare(const EngineOptions& options) {
   d.N = d.ncam * d.P;
   d.instr = c.use_instruction;
   d.token = c.has_transformation_token();
+  d.vector_token = c.has_vector_token();
   d.tok = d.instr ? c.instruction_tokens : 0;
   d.idim = c.instruction_dim;
   d.nfps = std::max<int64_t>(d.N / c.fps_factor, 1);

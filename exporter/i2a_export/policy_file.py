@@ -19,7 +19,14 @@ import numpy as np
 import xxhash
 
 MAGIC = b"I2APOLCY"
-VERSION = (1, 0)
+VERSION = (1, 1)          # the newest this writer knows (SPEC §5)
+# 1.1 adds the architecture "imagine2act_vector_token" (this project's
+# variant) and its tensors; files of the 1.0 architectures are written as 1.0.
+VECTOR_TOKEN_ARCHITECTURE = "imagine2act_vector_token"
+
+
+def minor_version_for(metadata) -> int:
+    return 1 if metadata.get("general.architecture") == VECTOR_TOKEN_ARCHITECTURE else 0
 BYTE_ORDER_MARK = 0x01020304
 HEADER_SIZE = 128
 ALIGNMENT = 64
@@ -170,7 +177,7 @@ def _plan(metadata, tensors):
     sections += bytes(_align(HEADER_SIZE + len(sections)) - HEADER_SIZE - len(sections))
     data_offset = HEADER_SIZE + len(sections)
     file_size = data_offset + offset
-    fields = dict(metadata_size=len(meta), metadata_count=len(metadata), table_offset=table_offset,
+    fields = dict(version_minor=minor_version_for(metadata), metadata_size=len(meta), metadata_count=len(metadata), table_offset=table_offset,
                   table_size=len(table), tensor_count=len(arrays), data_offset=data_offset)
     return bytes(sections), arrays, file_size, fields
 
@@ -187,7 +194,7 @@ def _data_chunks(arrays):
 def _header(fields, file_size, meta_checksum, data_checksum):
     header = MAGIC + struct.pack(
         "<HHIIIQQQQQQQQQQQQ",
-        VERSION[0], VERSION[1], BYTE_ORDER_MARK, HEADER_SIZE, ALIGNMENT,
+        VERSION[0], fields["version_minor"], BYTE_ORDER_MARK, HEADER_SIZE, ALIGNMENT,
         file_size, HEADER_SIZE, fields["metadata_size"], fields["metadata_count"], fields["table_offset"],
         fields["table_size"], fields["tensor_count"], fields["data_offset"], file_size - fields["data_offset"],
         meta_checksum, data_checksum, 0)
@@ -243,7 +250,7 @@ def read_policy(path):
     fields = struct.unpack("<HHIIIQQQQQQQQQQQQQ", data[8:128])
     (vmaj, vmin, bom, hsize, align, file_size, meta_off, meta_size, meta_count, table_off,
      table_size, tensor_count, data_off, data_size, meta_sum, data_sum, flags, header_sum) = fields
-    if bom != BYTE_ORDER_MARK or (vmaj, vmin) != VERSION or hsize != HEADER_SIZE or align != ALIGNMENT:
+    if bom != BYTE_ORDER_MARK or vmaj != VERSION[0] or vmin > VERSION[1] or hsize != HEADER_SIZE or align != ALIGNMENT:
         raise PolicyFileError("unsupported version, byte order, header size or alignment")
     if xxhash.xxh64_intdigest(data[:120], seed=0) != header_sum:
         raise PolicyFileError("header checksum mismatch")

@@ -23,6 +23,18 @@ import numpy as np
 
 ARCH_IMAGINE2ACT = "imagine2act"
 ARCH_DIFFUSER_ACTOR = "diffuser_actor"
+# This project's variant (not in the official code): the official
+# transformation token plus a vector encoder of all 12 numbers at once,
+# Linear(12, F) -> ReLU -> Linear(F, F), added to it (docs/training.md,
+# "The vector token"). The official token's shared per-scalar encoder moves
+# the token along nearly one direction for every translation component, so
+# T_obj's translation reaches a small policy as about one number.
+ARCH_IMAGINE2ACT_VECTOR_TOKEN = "imagine2act_vector_token"
+ARCHITECTURES = (ARCH_IMAGINE2ACT, ARCH_DIFFUSER_ACTOR, ARCH_IMAGINE2ACT_VECTOR_TOKEN)
+# The vector encoder reads T_obj's translation multiplied by this (metres to
+# decimetres, exact in float32): a move of 10-30 cm then spans about the
+# range of R's entries.
+VECTOR_TOKEN_TRANSLATION_SCALE = 10.0
 
 # CLIP's image normalisation (openai/CLIP preprocessing), float32 at use.
 CLIP_MEAN = (0.48145466, 0.4578275, 0.40821073)
@@ -75,7 +87,12 @@ class PolicyConfig:
 
     @property
     def transformation_token(self) -> bool:
-        return self.architecture == ARCH_IMAGINE2ACT
+        return self.architecture in (ARCH_IMAGINE2ACT, ARCH_IMAGINE2ACT_VECTOR_TOKEN)
+
+    @property
+    def vector_token(self) -> bool:
+        """The official token plus the vector encoder (this project's variant)."""
+        return self.architecture == ARCH_IMAGINE2ACT_VECTOR_TOKEN
 
     @property
     def head_dim(self) -> int:
@@ -102,9 +119,10 @@ class PolicyConfig:
 
     def validate(self) -> None:
         """Checks every value the runtime relies on; raises ConfigError."""
-        if self.architecture not in (ARCH_IMAGINE2ACT, ARCH_DIFFUSER_ACTOR):
-            raise ConfigError(f"architecture: expected '{ARCH_IMAGINE2ACT}' or "
-                              f"'{ARCH_DIFFUSER_ACTOR}', got '{self.architecture}'")
+        if self.architecture not in ARCHITECTURES:
+            raise ConfigError("architecture: expected one of " +
+                              ", ".join(f"'{a}'" for a in ARCHITECTURES) +
+                              f", got '{self.architecture}'")
         f = self.embedding_dim
         if f <= 0 or f % 6 != 0:
             raise ConfigError(f"embedding_dim: expected a positive multiple of 6 "
@@ -213,7 +231,12 @@ def infer_config(state_dict: Mapping, *, num_heads: int = 8, num_cameras: int = 
 
     has_token = any(k.startswith("encoder.transform_scalar_encoder.") or
                     k.startswith("encoder.transform_len_agg.") for k in state_dict)
-    arch = ARCH_IMAGINE2ACT if has_token else ARCH_DIFFUSER_ACTOR
+    has_vector = any(k.startswith("encoder.transform_vector_encoder.") for k in state_dict)
+    if has_vector and not has_token:
+        raise ConfigError("'encoder.transform_vector_encoder.*' without the official token's "
+                          "'encoder.transform_scalar_encoder.*' / 'encoder.transform_len_agg.*'")
+    arch = (ARCH_IMAGINE2ACT_VECTOR_TOKEN if has_vector else ARCH_IMAGINE2ACT) if has_token \
+        else ARCH_DIFFUSER_ACTOR
     g = _shape(state_dict, "prediction_head.curr_gripper_emb.0.weight")
     tokens = nhist + (1 if has_token else 0)
     if g != (F, tokens * F):

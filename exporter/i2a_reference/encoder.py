@@ -18,7 +18,7 @@ import torch.nn.functional as F
 
 from .attention import cross_attention_module, linear, parallel_attention
 from .backbone import fpn_res3, resnet_features
-from .config import CLIP_MEAN, CLIP_STD, PolicyConfig
+from .config import CLIP_MEAN, CLIP_STD, VECTOR_TOKEN_TRANSLATION_SCALE, PolicyConfig
 from .fps import farthest_point_sampling
 from .position_encodings import rotary_3d
 from .rotations import matrix_to_ortho6d, normalise_quat, quaternion_to_matrix
@@ -147,6 +147,13 @@ def encode(w, cfg: PolicyConfig, rgb_obs, pcd, instruction, gripper, gt_matrix,
         tok = linear(F.relu(linear(vec.unsqueeze(-1), w, "encoder.transform_scalar_encoder.0.")),
                      w, "encoder.transform_scalar_encoder.2.")
         token = linear(tok.permute(0, 2, 1), w, "encoder.transform_len_agg.").permute(0, 2, 1)
+        if cfg.vector_token:
+            # This project's variant: all 12 numbers through one MLP, the
+            # translation in decimetres, added to the official token.
+            scale = torch.ones(12, dtype=vec.dtype)
+            scale[9:] = VECTOR_TOKEN_TRANSLATION_SCALE
+            hidden = F.relu(linear(vec * scale, w, "encoder.transform_vector_encoder.0."))
+            token = token + linear(hidden, w, "encoder.transform_vector_encoder.2.").unsqueeze(1)
         adaln_gripper_feats = torch.cat([gripper_feats, token], dim=1)
     record("adaln_gripper_feats", adaln_gripper_feats)
     return Fixed(context_feats, context, instr_feats, adaln_gripper_feats, fps_feats, fps_pos)

@@ -172,6 +172,9 @@ def checkpoint_layout(cfg: PolicyConfig,
         s += _linear("encoder.transform_scalar_encoder.0", f, 1)
         s += _linear("encoder.transform_scalar_encoder.2", f, f)
         s += _linear("encoder.transform_len_agg", 1, 12)
+    if cfg.vector_token:
+        s += _linear("encoder.transform_vector_encoder.0", f, 12)
+        s += _linear("encoder.transform_vector_encoder.2", f, f)
     h = "prediction_head."
     s += _linear(f"{h}traj_encoder", f, 9)
     s += _linear(f"{h}time_emb.1", f, f) + _linear(f"{h}time_emb.3", f, f)

@@ -20,14 +20,20 @@ Variants (one folder each):
                                  3 heads, nhist 2, 32x32, other layer counts,
                                  no instruction, wxyz quaternions, T=50 with
                                  10 inference steps, FPS factor 4, B=1, L=2
+  fixtures/tiny/vector_token/    this project's imagine2act_vector_token variant
+                                 (format 1.1): the tiny imagine2act layout with the
+                                 vector token's two Linear layers, backbone
+                                 (1, 1, 1, 1), F=12, 2 heads, 32x32, bare state
+                                 dict, B=2, L=1
 
-Usage: make_tiny_fixture.py [--out DIR]   (default: <repo>/fixtures/tiny)
+Usage: make_tiny_fixture.py [--out DIR] [--only FOLDER]   (default: <repo>/fixtures/tiny, all)
 Run with /usr/bin/python3; torch is pinned to one thread.
 """
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import os
 import sys
@@ -110,6 +116,10 @@ VARIANTS = [
     ("", TINY_I2A, 11, 12, 13, 2, 3, "official"),
     ("ncam1", None, None, 22, 23, 1, 1, "../checkpoint.pth"),
     ("diffuser_actor", TINY_DA, 31, 32, 33, 1, 2, "bare"),
+    ("vector_token", dataclasses.replace(TINY_I2A, architecture="imagine2act_vector_token",
+                                         embedding_dim=12, num_heads=2, backbone_layers=(1, 1, 1, 1),
+                                         image_size=(32, 32)),
+     41, 42, 43, 2, 1, "bare"),
 ]
 INPUT_NAMES = ("rgb_obs", "pcd_obs", "instruction", "curr_gripper", "gt_matrix", "trajectory_mask")
 
@@ -203,12 +213,14 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--out", default=os.path.join(os.path.dirname(os.path.dirname(HERE)),
                                                   "fixtures", "tiny"))
+    ap.add_argument("--only", default=None, help="write only this variant's folder ('' = the base)")
     args = ap.parse_args(argv)
     torch.set_num_threads(1)
     base_sd = None
     for folder, cfg, ws, ins, ns, b, l, ck in VARIANTS:
+        if args.only is not None and folder != args.only and not (folder == "" and args.only == "ncam1"):
+            continue
         if cfg is None:
-            import dataclasses
             cfg = dataclasses.replace(TINY_I2A, num_cameras=1)
         sd = make_variant(args.out, folder, cfg, ws, ins, ns, b, l, ck, shared_sd=base_sd)
         if folder == "":

@@ -13,7 +13,7 @@ int main(int argc, char** argv) {
     return 2;
   }
   using namespace i2a::model_format;
-  for (auto arch : {Architecture::kImagine2Act, Architecture::kDiffuserActor}) {
+  for (auto arch : {Architecture::kImagine2Act, Architecture::kDiffuserActor, Architecture::kImagine2ActVectorToken}) {
     PolicyConfig c = testing::tiny_config();
     c.architecture = arch;
     c.nhist = 1;

@@ -11,6 +11,7 @@
 #include "common/npy.h"
 #include "model_format/noise_schedule.h"
 #include "model_format/policy_layout.h"
+#include "model_format/policy_format.h"
 #include "model_format/policy_metadata.h"
 #include "model_format/synthetic_policy.h"
 #include "tests/model_format/policy_test_util.h"
@@ -64,8 +65,8 @@ TEST(PolicyRoundTrip, MetadataKeySetIsTheSpecs) {
   for (size_t i = 1; i < md.size(); ++i) EXPECT_LT(md[i - 1].key, md[i].key);
 }
 
-TEST(PolicyRoundTrip, BothArchitecturesWithAndWithoutInstruction) {
-  for (auto arch : {Architecture::kImagine2Act, Architecture::kDiffuserActor}) {
+TEST(PolicyRoundTrip, EveryArchitectureWithAndWithoutInstruction) {
+  for (auto arch : {Architecture::kImagine2Act, Architecture::kDiffuserActor, Architecture::kImagine2ActVectorToken}) {
     for (bool instr : {true, false}) {
       PolicyConfig c = tiny_config();
       c.architecture = arch;
@@ -75,10 +76,31 @@ TEST(PolicyRoundTrip, BothArchitecturesWithAndWithoutInstruction) {
       AlignedBytes aligned(serialize_policy(config_to_metadata(c), tensors));
       auto file = PolicyFile::from_bytes(aligned.span());
       ASSERT_TRUE(file.is_ok()) << architecture_name(arch) << " instruction=" << instr << ": " << file.status().message();
-      EXPECT_EQ(file.value()->find("encoder.transform_len_agg.weight") != nullptr, arch == Architecture::kImagine2Act);
+      EXPECT_EQ(file.value()->config().architecture, arch);
+      EXPECT_EQ(file.value()->find("encoder.transform_len_agg.weight") != nullptr, arch != Architecture::kDiffuserActor);
+      EXPECT_EQ(file.value()->find("encoder.transform_vector_encoder.0.weight") != nullptr,
+                arch == Architecture::kImagine2ActVectorToken);
       EXPECT_EQ(file.value()->find("encoder.instruction_encoder.weight") != nullptr, instr);
+      // The official architectures stay format 1.0 (older readers open
+      // them); only the vector-token variant needs 1.1.
+      EXPECT_EQ(file.value()->summary().version_minor, arch == Architecture::kImagine2ActVectorToken ? 1 : 0);
     }
   }
+}
+
+TEST(PolicyRoundTrip, VectorTokenInAFileThatSays10IsRefusedByName) {
+  PolicyConfig c = tiny_config();
+  c.architecture = Architecture::kImagine2ActVectorToken;
+  auto tensors = synthesize_tensors(&c, 1);
+  std::vector<uint8_t> bytes = serialize_policy(config_to_metadata(c), tensors);
+  ASSERT_EQ(peek<uint16_t>(bytes, wire::kOffVersionMinor), 1);
+  poke<uint16_t>(&bytes, wire::kOffVersionMinor, 0);
+  fix_checksums(&bytes);
+  AlignedBytes aligned(bytes);
+  auto file = PolicyFile::from_bytes(aligned.span());
+  ASSERT_FALSE(file.is_ok());
+  EXPECT_NE(file.status().message().find("'imagine2act_vector_token' needs format 1.1, the file says 1.0"), std::string::npos)
+      << file.status().message();
 }
 
 TEST(PolicyRoundTrip, SynthIsDeterministicAndSeedMatters) {

@@ -211,7 +211,7 @@ TEST_P(TinyFixture, MatchesTheReference) {
   check_golden(fixture, policy, 2, GoldenMode{.replay_decisions = true});
 }
 
-INSTANTIATE_TEST_SUITE_P(Fixtures, TinyFixture, ::testing::Values("", "/ncam1", "/diffuser_actor"));
+INSTANTIATE_TEST_SUITE_P(Fixtures, TinyFixture, ::testing::Values("", "/ncam1", "/diffuser_actor", "/vector_token"));
 
 }  // namespace
 }  // namespace i2a::runtime

@@ -28,8 +28,10 @@ EXPORTER = os.path.join(REPO, "exporter", "i2a-export")
 def _arch_args(p: argparse.ArgumentParser) -> None:
     d = TrainOptions()
     a = p.add_argument_group("architecture (defaults: the small configuration)")
-    a.add_argument("--architecture", default=d.architecture, choices=["imagine2act", "diffuser_actor"],
-                   help="diffuser_actor = without the transformation token")
+    a.add_argument("--architecture", default=d.architecture, choices=["imagine2act", "diffuser_actor", "imagine2act_vector_token"],
+                   help="diffuser_actor = without the transformation token; imagine2act_vector_token = "
+                        "the official token plus a vector encoder of T_obj (this project's variant, "
+                        "docs/training.md)")
     a.add_argument("--embedding-dim", type=int, default=d.embedding_dim)
     a.add_argument("--heads", type=int, default=d.num_heads)
     a.add_argument("--nhist", type=int, default=d.nhist)
@@ -50,6 +52,8 @@ def _train_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--data", required=True, help="folder written by i2a-world demos")
     p.add_argument("--chunks", type=int, default=d.chunks, help="chunks per batch (official 16)")
     p.add_argument("--lr", type=float, default=d.lr, help="AdamW learning rate (official 1e-4)")
+    p.add_argument("--vector-lr", type=float, default=None,
+                   help="learning rate of the vector token's tensors (default: --lr)")
     p.add_argument("--seed", type=int, default=d.seed)
     p.add_argument("--threads", type=int, default=d.threads)
     p.add_argument("--soft-weight", type=float, default=d.soft_weight,
@@ -70,7 +74,7 @@ def _train_args(p: argparse.ArgumentParser) -> None:
 
 def _options(a, **extra) -> TrainOptions:
     return TrainOptions(
-        data=a.data, chunks=a.chunks, lr=a.lr, seed=a.seed, threads=a.threads,
+        data=a.data, chunks=a.chunks, lr=a.lr, vector_lr=a.vector_lr, seed=a.seed, threads=a.threads,
         soft_weight=a.soft_weight, soft_rotation=a.soft_rotation, dropout=a.dropout,
         augment=not a.no_augment, limit_episodes=a.limit_episodes,
         canonical_yaw=a.canonical_yaw, history_noise=a.history_noise,

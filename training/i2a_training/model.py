@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import math
 from collections import OrderedDict
-from typing import Dict, List
+from typing import Dict, List, Optional, Tuple
 
 import torch
 
@@ -31,6 +31,8 @@ from i2a_reference.layout import BACKBONE, FPN, checkpoint_layout
 from i2a_reference.weights import Weights
 
 BUFFER_SUFFIXES = ("running_mean", "running_var", "num_batches_tracked")
+VECTOR_TOKEN = "encoder.transform_vector_encoder."
+VECTOR_TOKEN_OUTPUT = VECTOR_TOKEN + "2."
 NO_DECAY = "bias"          # doc §5: the only pattern that matches any name
 WEIGHT_DECAY = 5e-4
 
@@ -92,6 +94,8 @@ def init_state_dict(cfg: PolicyConfig, seed: int) -> "OrderedDict[str, torch.Ten
             t.zero_()
         elif ".adaln.modulation.1." in name:
             t.zero_()                                  # AdaLN output starts at identity
+        elif name.startswith(VECTOR_TOKEN_OUTPUT):
+            t.zero_()                                  # the vector token starts as the official one
         elif s.kind == "norm_weight":
             t.fill_(1.0)
         elif ".norm" in name and name.endswith(".bias"):
@@ -117,20 +121,66 @@ def make_parameters(sd: Dict[str, torch.Tensor]) -> "OrderedDict[str, torch.Tens
     return out
 
 
-def optimizer_groups(params: Dict[str, torch.Tensor], lr: float) -> List[dict]:
+def optimizer_groups(params: Dict[str, torch.Tensor], lr: float,
+                     vector_lr: Optional[float] = None) -> List[dict]:
     """Doc §5: weight decay 0 for names containing 'bias' (also in_proj_bias),
-    5e-4 for everything else (LayerNorm weights and embeddings included)."""
-    no_decay, decay = [], []
+    5e-4 for everything else (LayerNorm weights and embeddings included).
+    The vector token's tensors (this project's variant) get two groups of
+    their own after those, with the same rule and `vector_lr`, so that an
+    official-token checkpoint's optimizer state resumes into the first two."""
+    no_decay, decay, vec_no_decay, vec_decay = [], [], [], []
     for name, p in params.items():
         if is_buffer(name):
             continue
-        (no_decay if NO_DECAY in name else decay).append(p)
-    return [{"params": no_decay, "weight_decay": 0.0, "lr": lr},
-            {"params": decay, "weight_decay": WEIGHT_DECAY, "lr": lr}]
+        vec = name.startswith(VECTOR_TOKEN)
+        if NO_DECAY in name:
+            (vec_no_decay if vec else no_decay).append(p)
+        else:
+            (vec_decay if vec else decay).append(p)
+    groups = [{"params": no_decay, "weight_decay": 0.0, "lr": lr},
+              {"params": decay, "weight_decay": WEIGHT_DECAY, "lr": lr}]
+    if vec_no_decay or vec_decay:
+        vlr = lr if vector_lr is None else vector_lr
+        groups += [{"params": vec_no_decay, "weight_decay": 0.0, "lr": vlr},
+                   {"params": vec_decay, "weight_decay": WEIGHT_DECAY, "lr": vlr}]
+    return groups
 
 
-def make_optimizer(params: Dict[str, torch.Tensor], lr: float) -> torch.optim.AdamW:
-    return torch.optim.AdamW(optimizer_groups(params, lr), lr=lr, betas=(0.9, 0.999), eps=1e-8)
+def make_optimizer(params: Dict[str, torch.Tensor], lr: float,
+                   vector_lr: Optional[float] = None) -> torch.optim.AdamW:
+    return torch.optim.AdamW(optimizer_groups(params, lr, vector_lr), lr=lr, betas=(0.9, 0.999),
+                             eps=1e-8)
+
+
+def add_vector_token(sd: Dict[str, torch.Tensor], fresh: Dict[str, torch.Tensor],
+                     opt_state: dict) -> Tuple["OrderedDict[str, torch.Tensor]", dict]:
+    """An official-token checkpoint resumed as the vector-token variant: the
+    vector encoder's tensors come from `fresh` (its output layer zero, so the
+    policy starts as the checkpoint's), inserted where the layout puts them;
+    the optimizer state gains the two empty groups optimizer_groups adds."""
+    missing = [k for k in fresh if k not in sd]
+    if any(not k.startswith(VECTOR_TOKEN) for k in missing):
+        raise ValueError("the checkpoint lacks tensors other than the vector token's: " +
+                         ", ".join(k for k in missing if not k.startswith(VECTOR_TOKEN)))
+    out: "OrderedDict[str, torch.Tensor]" = OrderedDict()
+    for k, v in fresh.items():
+        out[k] = sd[k] if k in sd else v
+    extra = [k for k in sd if k not in fresh]
+    if extra:
+        raise ValueError("the checkpoint has tensors the configuration does not: " + ", ".join(extra))
+    if opt_state:
+        groups = opt_state["param_groups"]
+        if len(groups) != 2:
+            raise ValueError(f"expected the official optimizer's 2 parameter groups, got {len(groups)}")
+        n = sum(len(g["params"]) for g in groups)
+        new_no_decay = [k for k in missing if NO_DECAY in k]
+        new_decay = [k for k in missing if NO_DECAY not in k]
+        g0 = dict(groups[0])
+        g0["params"] = list(range(n, n + len(new_no_decay)))
+        g1 = dict(groups[1])
+        g1["params"] = list(range(n + len(new_no_decay), n + len(missing)))
+        opt_state = {"state": opt_state["state"], "param_groups": list(groups) + [g0, g1]}
+    return out, opt_state
 
 
 def target_internal(target: torch.Tensor, cfg: PolicyConfig, bounds: torch.Tensor) -> torch.Tensor:
@@ -169,5 +219,5 @@ def dead_tensor_names(cfg: PolicyConfig) -> List[str]:
 
 
 __all__ = ["TrainingWeights", "init_state_dict", "make_parameters", "optimizer_groups",
-           "make_optimizer", "target_internal", "encode_batch", "head", "count_parameters",
+           "make_optimizer", "add_vector_token", "target_internal", "encode_batch", "head", "count_parameters",
            "dead_tensor_names"]

@@ -31,7 +31,7 @@ from .data import ChunkSampler, dataset_summary, load_demonstrations, workspace_
 from .evaluate import evaluate
 from .losses import (SOFT_WEIGHT, add_noise, diffusion_loss, schedule_tensors,
                      soft_pose_loss)
-from .model import (TrainingWeights, count_parameters, encode_batch, head, init_state_dict,
+from .model import (VECTOR_TOKEN, add_vector_token, TrainingWeights, count_parameters, encode_batch, head, init_state_dict,
                     make_optimizer, make_parameters, target_internal)
 from .plots import plot_losses
 
@@ -62,6 +62,7 @@ class TrainOptions:
     eval_seed: int = 0
     limit_episodes: Optional[int] = None
     resume: Optional[str] = None
+    vector_lr: Optional[float] = None    # lr of the vector token's tensors (default: lr)
     progress: bool = True
     # Architecture (the policy file records all of it).
     architecture: str = ARCH_IMAGINE2ACT
@@ -183,13 +184,17 @@ def train(o: TrainOptions, command: Optional[List[str]] = None) -> Dict:
     start_iter = 0
     opt_state = None
     if o.resume:
+        fresh = sd
         sd, opt_state, start_iter = load_checkpoint(o.resume)
+        if cfg.vector_token and not any(k.startswith(VECTOR_TOKEN) for k in sd):
+            # An official-token policy continued as the vector-token variant.
+            sd, opt_state = add_vector_token(sd, fresh, opt_state)
     params = make_parameters(sd)
-    optimizer = make_optimizer(params, o.lr)
+    optimizer = make_optimizer(params, o.lr, o.vector_lr)
     if opt_state:
         optimizer.load_state_dict(opt_state)
-        for g in optimizer.param_groups:   # the official resume resets the lr
-            g["lr"] = o.lr
+        for i, g in enumerate(optimizer.param_groups):   # the official resume resets the lr
+            g["lr"] = o.lr if i < 2 or o.vector_lr is None else o.vector_lr
     torch.manual_seed(o.seed + start_iter)
     sampler = ChunkSampler(demos, cfg.nhist, o.chunks, o.seed + start_iter,
                            o.scale_range if o.augment else None, o.history_noise)
