@@ -151,13 +151,19 @@ PadStep close_pads(const Object& obj, const Eigen::Isometry3d& hand, double open
   // between the pads and the length of the face along them.
   double width = 2.0 * obj.shape.a, turn = 0.0;
   if (obj.shape.kind == ShapeKind::kBox) {
-    // Turning by `turn` about z makes u (or v) parallel to `across`.
+    // Turning by `turn` about z makes u (or v) parallel to `across`. The
+    // squeeze (Goldberg 1993) turns the box towards the nearer minimum of
+    // its width between the pads, w(phi) = 2 (a |cos phi| + b |sin phi|)
+    // for u at phi from `across`: the pads end on the faces normal to u
+    // when |phi| < atan(b / a), on those normal to v otherwise. Near that
+    // maximum of the width it could turn either way: refused.
     const double to_u = half_turn(0.5 * std::numbers::pi - std::atan2(u.y(), u.x()));
-    const bool u_faces = std::abs(to_u) <= 0.25 * std::numbers::pi;
+    const double unstable = std::atan2(obj.shape.b, obj.shape.a);
+    if (std::abs(std::abs(to_u) - unstable) < kSqueezeUnstableMargin) return fail(PadFailure::kTurnTooLarge, std::abs(to_u));
+    const bool u_faces = std::abs(to_u) < unstable;
     turn = u_faces ? to_u : half_turn(to_u - 0.5 * std::numbers::pi);
     width = 2.0 * (u_faces ? obj.shape.a : obj.shape.b);
     const double face = 2.0 * (u_faces ? obj.shape.b : obj.shape.a);
-    if (std::abs(turn) > kMaxTurn) return fail(PadFailure::kTurnTooLarge, std::abs(turn));
     const double on_pad = std::min(kPadHalfWidth, centre.x() + 0.5 * face) - std::max(-kPadHalfWidth, centre.x() - 0.5 * face);
     if (on_pad < kMinOverlap) return fail(PadFailure::kBesideThePads, on_pad);
   } else if (std::abs(centre.x()) > kPadHalfWidth) {

@@ -21,13 +21,18 @@
 //    tilted planes, and a pad's position is taken where it is farthest in
 //    over the height the pads share with the object (exact for a prism).
 //  - The first touch turns a box about its vertical axis (through its
-//    centre) so that the pair of faces nearest to facing the pads does (at
-//    most kMaxTurn), and pushes the object along `across` so that the pad
-//    only touches it. When both pads touch, the object is centred between
+//    centre) as a parallel-jaw squeeze does (Goldberg, "Orienting polygonal
+//    parts without sensors", Algorithmica 1993): towards the nearer minimum
+//    of its width between the pads, so that a pair of faces lies flat on
+//    them, and pushes the object along `across` so that the pad only
+//    touches it. For a box of half sides a (along u) and b, the faces normal
+//    to u end on the pads when u is less than atan(b / a) from the closing
+//    axis (more than 45 deg for the narrow faces of an oblong box). When both pads touch, the object is centred between
 //    them (its centre keeps its `along` offset: flat pads do not slide it
 //    sideways) and attached; the opening stops at its width.
 //  - Failures (the grasp is refused and recorded, never passed silently):
-//    a box turned more than kMaxTurn from the pads, pads meeting the object
+//    a box within kSqueezeUnstableMargin of its widest orientation between
+//    the pads (it could turn either way), pads meeting the object
 //    less than kMinOverlap below its top (they close on its top edge, or a
 //    finger landed on top of it), a cylinder's axis more than the pads' half
 //    width beside their centre line or a box face overlapping the pads by
@@ -49,7 +54,10 @@
 namespace i2a::world {
 
 inline constexpr double kPadHalfWidth = 0.011;     // the finger box's half extent along hand x
-inline constexpr double kMaxTurn = 20.0 * 3.14159265358979323846 / 180.0;
+// A box whose width between the pads is within this angle of its maximum
+// (the squeeze's unstable orientation, atan(b / a) from the faces normal to
+// u) is refused: which way it turns is left to chance.
+inline constexpr double kSqueezeUnstableMargin = 10.0 * 3.14159265358979323846 / 180.0;
 inline constexpr double kMaxHandTilt = 15.0 * 3.14159265358979323846 / 180.0;
 inline constexpr double kMaxPush = 0.02;           // metres the pads may push an object in one close
 inline constexpr double kMinOverlap = 0.005;       // metres of pad on the object's side (height) or face (along)

@@ -47,7 +47,8 @@ std::string describe(const Failure& f) {
   const std::string mm = std::to_string(f.depth * 1000.0) + " mm";
   const std::string deg = std::to_string(f.depth * 180.0 / 3.14159265358979323846) + " deg";
   switch (f.kind) {
-    case FailureKind::kGraspTurnTooLarge: return grasp + "a box face turned " + deg + " from the pads (at most 20 deg)";
+    case FailureKind::kGraspTurnTooLarge:
+      return grasp + "a box face turned " + deg + " from the pads, within 10 deg of its widest orientation between them (the squeeze could turn it either way)";
     case FailureKind::kGraspOnTop: return grasp + "the pads reach only " + mm + " down its side (at least 5 mm: they close on its top edge)";
     case FailureKind::kGraspBesideThePads: return grasp + "it is beside the pads (" + mm + "; a cylinder's axis at most 11 mm off their centre line, a box face at least 5 mm on them)";
     case FailureKind::kGraspTooWide: return grasp + "it is " + mm + " across the pads, wider than their opening";

@@ -10,7 +10,7 @@
 //     fingers centre what they grip) and the object is attached: from then on
 //     it keeps its pose relative to the hand. Otherwise the grasp is
 //     compliant (compliant_grasp.h): the first pad to touch pushes the object
-//     along the closing axis (and turns a box onto the pads, at most 20 deg)
+//     along the closing axis (and turns a box onto the pads as a squeeze does)
 //     until both pads touch, then it is attached centred; a push into another
 //     object or off what it stands on, and the rule's other limits, are
 //     recorded failures.

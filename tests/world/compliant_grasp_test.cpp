@@ -126,35 +126,39 @@ TEST(CompliantGrasp, PushedObjectIsCarriedReleasedAndSettlesAsBefore) {
   EXPECT_EQ(g.world.first_failure().kind, FailureKind::kNone) << describe(g.world.first_failure());
 }
 
-TEST(CompliantGrasp, BoxTurnedTenDegreesIsTurnedOntoThePads) {
-  for (double yaw : {10.0 * kDeg, -10.0 * kDeg, 80.0 * kDeg}) {
+TEST(CompliantGrasp, BoxIsSqueezedOntoTheFacesOfTheNearerWidthMinimum) {
+  // The 4 x 6 cm box: its width between the pads is largest with u at
+  // atan(3 / 2) = 56.3 deg from the closing axis; below that the squeeze
+  // ends on the 4 cm faces' pair (opening 4 cm), above it on the other.
+  for (double yaw : {10.0 * kDeg, -10.0 * kDeg, 40.0 * kDeg, -44.0 * kDeg, 70.0 * kDeg, 80.0 * kDeg}) {
     SCOPED_TRACE("box yaw " + std::to_string(yaw / kDeg) + " deg");
     const Scene s = scene_with(kBox, yaw);
     Grasped g = close_at(s, V(0.155, 0.0, s.table.height + 0.045));
     ASSERT_EQ(g.world.held(), 0) << describe(g.world.first_failure());
     EXPECT_EQ(g.world.first_failure().kind, FailureKind::kNone) << describe(g.world.first_failure());
     const Eigen::Isometry3d& box = g.world.scene().objects[0].pose;
-    // At 80 deg the nearer faces are the long ones (6 cm): turned by +10 to 90.
-    const double square = yaw > 45.0 * kDeg ? 90.0 * kDeg : 0.0;
+    const bool other_pair = std::abs(yaw) > std::atan(1.5);
+    const double square = other_pair ? 90.0 * kDeg : 0.0;
     EXPECT_NEAR(yaw_of(box), square, kAngleTolerance) << "a pair of faces flat on the pads";
-    EXPECT_NEAR(g.world.opening(), yaw > 45.0 * kDeg ? 0.06 : 0.04, 1e-4);
+    EXPECT_NEAR(g.world.opening(), other_pair ? 0.06 : 0.04, 1e-4);
     EXPECT_NEAR(box.translation().x(), g.tcp.translation().x(), kPositionTolerance);
     EXPECT_NEAR(box.translation().y(), 0.0, kAcrossDrift) << "turned about its own vertical axis";
     EXPECT_NEAR(box.linear()(2, 2), 1.0, 1e-12) << "still upright";
   }
 }
 
-TEST(CompliantGrasp, BoxTurnedFortyDegreesIsRefused) {
-  const Scene s = scene_with(kBox, 40.0 * kDeg);
+TEST(CompliantGrasp, BoxNearItsWidestOrientationIsRefused) {
+  // 50 deg: within 10 deg of the unstable 56.3 deg, where it could turn either way.
+  const Scene s = scene_with(kBox, 50.0 * kDeg);
   Grasped g = close_at(s, V(0.15, 0.0, s.table.height + 0.045));
   EXPECT_EQ(g.world.held(), -1);
   const Failure& f = g.world.first_failure();
   ASSERT_EQ(f.kind, FailureKind::kGraspTurnTooLarge) << describe(f);
   EXPECT_EQ(f.object, 0);
-  EXPECT_NEAR(f.depth, 40.0 * kDeg, kAngleTolerance);
-  EXPECT_NE(describe(f).find("deg from the pads (at most 20 deg)"), std::string::npos) << describe(f);
+  EXPECT_NEAR(f.depth, 50.0 * kDeg, kAngleTolerance);
+  EXPECT_NE(describe(f).find("within 10 deg of its widest orientation between them"), std::string::npos) << describe(f);
   EXPECT_STREQ(failure_kind_name(f.kind), "grasp: turned too far");
-  EXPECT_NEAR(yaw_of(g.world.scene().objects[0].pose), 40.0 * kDeg, 1e-12) << "not turned";
+  EXPECT_NEAR(yaw_of(g.world.scene().objects[0].pose), 50.0 * kDeg, 1e-12) << "not turned";
 }
 
 TEST(CompliantGrasp, PadsLandingOnTopAreRefused) {
