@@ -33,6 +33,7 @@ from i2a_export.policy_file import read_policy  # noqa: E402
 from i2a_reference.config import (ARCH_IMAGINE2ACT, ARCH_IMAGINE2ACT_VECTOR_TOKEN,  # noqa: E402
                                   infer_config)
 from i2a_reference.weights import Weights  # noqa: E402
+from i2a_training import diagnose as dg  # noqa: E402
 from i2a_training.checkpoint import load_checkpoint  # noqa: E402
 from i2a_training.cli import export_command  # noqa: E402
 from i2a_training.data import all_frames, load_demonstrations  # noqa: E402
@@ -111,6 +112,9 @@ class VectorToken(unittest.TestCase):
         w2, b2 = sd[VECTOR_TOKEN + "2.weight"].double(), sd[VECTOR_TOKEN + "2.bias"].double()
         want = off.double() + F.linear(torch.relu(F.linear(vec, w0, b0)), w2, b2)
         self.assertLess(float((got.double() - want).abs().max()), 1e-5)
+        # The diagnosis tool's token is the same function.
+        v12 = torch.cat([m[:, :3, :3].reshape(-1, 9), m[:, :3, 3]], dim=-1).float()
+        self.assertLess(float((dg.transformation_token(sd, v12).double() - want).abs().max()), 1e-5)
 
     def test_translation_reaches_the_token_as_a_vector(self):
         cfg = self.cfg(ARCH_IMAGINE2ACT_VECTOR_TOKEN)

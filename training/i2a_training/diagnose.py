@@ -28,7 +28,7 @@ import numpy as np
 import torch
 import torch.nn.functional as F
 
-from i2a_reference.config import PolicyConfig
+from i2a_reference.config import VECTOR_TOKEN_TRANSLATION_SCALE, PolicyConfig
 from i2a_reference.model import run_policy
 
 from .data import Demonstrations, all_frames
@@ -54,12 +54,20 @@ def place_fit(demos: Demonstrations) -> Dict[str, float]:
 
 
 def transformation_token(tensors: Dict[str, torch.Tensor], vec: torch.Tensor) -> torch.Tensor:
-    """(B, 12) [R row-major, t] -> (B, F): the reference's token, doc §7.5."""
+    """(B, 12) [R row-major, t] -> (B, F): the reference's token, doc §7.5
+    (plus the vector encoder's MLP for the imagine2act_vector_token variant)."""
     p = "encoder.transform_scalar_encoder."
     h = F.relu(F.linear(vec.unsqueeze(-1), tensors[p + "0.weight"], tensors[p + "0.bias"]))
     tok = F.linear(h, tensors[p + "2.weight"], tensors[p + "2.bias"])           # (B, 12, F)
     agg_w, agg_b = tensors["encoder.transform_len_agg.weight"], tensors["encoder.transform_len_agg.bias"]
-    return torch.einsum("i,bif->bf", agg_w[0], tok) + agg_b[0]
+    token = torch.einsum("i,bif->bf", agg_w[0], tok) + agg_b[0]
+    v = "encoder.transform_vector_encoder."
+    if v + "0.weight" in tensors:   # the vector-token variant: + its MLP of all 12 numbers
+        scale = torch.ones(12, dtype=vec.dtype)
+        scale[9:] = VECTOR_TOKEN_TRANSLATION_SCALE
+        hidden = F.relu(F.linear(vec * scale, tensors[v + "0.weight"], tensors[v + "0.bias"]))
+        token = token + F.linear(hidden, tensors[v + "2.weight"], tensors[v + "2.bias"])
+    return token
 
 
 def token_jacobian(tensors: Dict[str, torch.Tensor], matrices: np.ndarray) -> np.ndarray:
