@@ -56,16 +56,16 @@ if [ -f "$policy" ]; then
   expect policy_last_line grep -Eq '^success: [01]/1$' <(tail -1 "$dir/p.txt")
   check replay_policy 0 "" "$i2a" replay "$dir/policy/episodes/000000.i2alog"
   # The policy's reported success (fixtures/demo_policy/training_report.json,
-  # cpp_demo: scenes 14 and 42 of the 50 held-out ones succeed): the whole
+  # cpp_demo: scenes 0, 7 and 20 of the 50 held-out ones succeed): the whole
   # task, grasp to retreat, through the runtime, on 2 threads and on 1.
-  for scene in 14 42; do
+  for scene in 0 7; do
     for threads in 2 1; do
       check "policy_succeeds_scene_${scene}_threads_$threads" 0 "success: 1/1" demo_to "$dir/s$scene-$threads.txt" \
         --policy "$policy" --episodes 1 --first-index "$scene" --seed 1000 --threads "$threads" --lockstep --rt off \
         --out "$dir/s$scene-$threads"
     done
   done
-  check replay_policy_success 0 "every record matches" "$i2a" replay "$dir/s14-2/episodes/000014.i2alog"
+  check replay_policy_success 0 "every record matches" "$i2a" replay "$dir/s7-2/episodes/000007.i2alog"
 else
   echo "skip: no $policy (the demo policy is committed by the training part)"
 fi
