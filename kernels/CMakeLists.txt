@@ -8,6 +8,7 @@ add_library(i2a_kernels STATIC
   gemm/gemm_fma_k256_scalar.cpp
   gemm/packed_pack.cpp
   gemm/packed_gemm_scalar.cpp
+  gemm/packed_gemm_bf16_scalar.cpp
   peak/fma_peak_scalar.cpp
   conv2d/conv2d_scalar.cpp
   conv2d/conv_pack.cpp
@@ -25,13 +26,19 @@ if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64")
   target_sources(i2a_kernels PRIVATE gemm/gemm_fma_k256_fma3.cpp gemm/packed_gemm_avx2.cpp
                                      gemm/packed_gemm_avx512.cpp peak/fma_peak_avx2.cpp peak/fma_peak_avx512.cpp
                                      attention/softmax_avx2.cpp attention/softmax_avx512.cpp
-                                     attention/fused_attention_avx2.cpp attention/fused_attention_avx512.cpp)
+                                     attention/fused_attention_avx2.cpp attention/fused_attention_avx512.cpp
+                                     gemm/packed_gemm_bf16_avx512bf16.cpp gemm/packed_gemm_bf16_amx.cpp)
   set_source_files_properties(gemm/gemm_fma_k256_fma3.cpp PROPERTIES COMPILE_OPTIONS "-mfma")
   set_source_files_properties(gemm/packed_gemm_avx2.cpp peak/fma_peak_avx2.cpp attention/softmax_avx2.cpp attention/fused_attention_avx2.cpp
                               PROPERTIES COMPILE_OPTIONS "-mavx2;-mfma")
   set_source_files_properties(gemm/packed_gemm_avx512.cpp peak/fma_peak_avx512.cpp attention/softmax_avx512.cpp
                               attention/fused_attention_avx512.cpp PROPERTIES COMPILE_OPTIONS
                               "-mavx512f;-mavx2;-mfma")
+  # The opt-in bf16 kernel: installed only where CPUID reports avx512_bf16.
+  set_source_files_properties(gemm/packed_gemm_bf16_avx512bf16.cpp PROPERTIES COMPILE_OPTIONS
+                              "-mavx512f;-mavx512bf16")
+  set_source_files_properties(gemm/packed_gemm_bf16_amx.cpp PROPERTIES COMPILE_OPTIONS
+                              "-mamx-tile;-mamx-bf16;-mavx512f;-mavx512bf16")
   target_compile_definitions(i2a_kernels PRIVATE I2A_HAVE_FMA3_KERNELS=1 I2A_HAVE_X86_KERNELS=1)
 elseif(CMAKE_SYSTEM_PROCESSOR MATCHES "aarch64|arm64")
   # AdvSIMD is in the aarch64 base ISA: no flag needed.

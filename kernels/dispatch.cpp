@@ -7,6 +7,10 @@
 #include <cstring>
 #include <string>
 
+#if defined(__x86_64__) || defined(__i386__)
+#include <cpuid.h>
+#endif
+
 namespace i2a::kernels {
 namespace {
 
@@ -58,6 +62,11 @@ void fill_avx512(KernelTable* t) {
   t->isa = Isa::kAvx512;
   t->gemm_packed = {gemm_f32_fma_k256_packed_12x32_avx512, 32};
   t->gemm_packed_narrow = {gemm_f32_fma_k256_packed_16x16_avx512, 16};
+  // The opt-in bf16 mode only (never used by default paths). The AMX
+  // slot is filled from CPUID alone: the tile state is asked of the OS only
+  // when the mode is chosen (amx_bf16_permitted), not by every process.
+  if (cpu_has_avx512_bf16()) t->gemm_packed_bf16 = {gemm_bf16_dp2_k256_packed_12x32_avx512bf16, 32};
+  if (cpu_has_avx512_bf16() && cpu_has_amx_bf16()) t->gemm_packed_bf16_amx = {gemm_bf16_amx_k256_packed_32x32_amx, 32};
   t->softmax_rows = softmax_rows_avx512;
   t->softmax_exp_rows = softmax_exp_f32_fma_lanes16_avx512;
   t->attention_fused = {attention_f32_fused_softmax_exp_16rows_avx512, 16};
@@ -106,6 +115,29 @@ std::string built_list() {
 }
 
 }  // namespace
+
+bool cpu_has_avx512_bf16() {
+#if defined(I2A_HAVE_X86_KERNELS)
+  // CPUID.(EAX=7, ECX=1):EAX bit 5; the zmm state's OS support is part of
+  // the avx512f check.
+  unsigned eax = 0, ebx = 0, ecx = 0, edx = 0;
+  if (!__get_cpuid_count(7, 1, &eax, &ebx, &ecx, &edx)) return false;
+  return (eax & (1u << 5)) != 0 && __builtin_cpu_supports("avx512f");
+#else
+  return false;
+#endif
+}
+
+bool cpu_has_amx_bf16() {
+#if defined(I2A_HAVE_X86_KERNELS)
+  // CPUID.(EAX=7, ECX=0):EDX bit 22 AMX-BF16, bit 24 AMX-TILE.
+  unsigned eax = 0, ebx = 0, ecx = 0, edx = 0;
+  if (!__get_cpuid_count(7, 0, &eax, &ebx, &ecx, &edx)) return false;
+  return (edx & (1u << 22)) != 0 && (edx & (1u << 24)) != 0;
+#else
+  return false;
+#endif
+}
 
 bool isa_built(Isa isa) {
   switch (isa) {

@@ -26,6 +26,7 @@
 #include "kernels/conv2d/conv_gemm.h"
 #include "kernels/gemm/gemm.h"
 #include "kernels/gemm/packed_gemm.h"
+#include "kernels/gemm/packed_gemm_bf16.h"
 #include "kernels/norm/layernorm.h"
 #include "kernels/resize/bilinear.h"
 
@@ -46,6 +47,14 @@ struct KernelTable {
   PackedGemm gemm_packed_narrow;
   // Backbone / FPN convolutions by implicit GEMM (float32 path, conv_gemm.h).
   ConvGemm conv_implicit;
+  // Opt-in bf16 Linear layers (packed_gemm_bf16.h): set only with the
+  // avx512 table on a CPU with avx512_bf16, else fn == nullptr (the mode is
+  // refused by name). No default path uses it.
+  PackedGemmBf16 gemm_packed_bf16;
+  // The same mode on AMX-BF16 tiles where CPUID reports them (within a
+  // stated bound of gemm_packed_bf16, not bit-equal); usable only after
+  // amx_bf16_permitted() returned true.
+  PackedGemmBf16 gemm_packed_bf16_amx;
   Im2colFn im2col = nullptr;
   AvgPoolFn avgpool = nullptr;
   LayerNormFn layernorm = nullptr;
@@ -66,6 +75,12 @@ Status init_kernels();
 Status init_kernels_for(Isa isa);
 // The table; init_kernels() must have succeeded.
 const KernelTable& kernel_table();
+
+// The CPU (and OS) can run AVX512-BF16 (VDPBF16PS); false off x86.
+bool cpu_has_avx512_bf16();
+// CPUID reports AMX-TILE and AMX-BF16; false off x86. Using the tiles also
+// needs the OS's grant (amx_bf16_permitted() in packed_gemm_bf16.h).
+bool cpu_has_amx_bf16();
 
 // Built into this binary / built and supported by this CPU (and its OS).
 bool isa_built(Isa isa);

@@ -104,3 +104,24 @@
 #define I2A_CONV_PACK_ISA_KERNELS(X)
 #endif
 #define I2A_CONV_PACK_KERNELS(X) X(conv_pack, pack_conv_panel, ::i2a::kernels::Isa::kScalar) I2A_CONV_PACK_ISA_KERNELS(X)
+
+// bf16 packed GEMMs (kernels/gemm/packed_gemm_bf16.h, the dp2_k256
+// contract, the opt-in bf16 mode): X(family, function, isa, MR, NR). The
+// AVX512-BF16 variant also needs kernels::cpu_has_avx512_bf16().
+// AMX-BF16 (within a bound of the reference, not bit-equal; needs
+// kernels::cpu_has_amx_bf16()): X(family, function, isa, MR, NR).
+#if defined(__x86_64__)
+#define I2A_PACKED_GEMM_BF16_AMX_KERNELS(X) \
+  X(gemm_packed_bf16, gemm_bf16_amx_k256_packed_32x32_amx, ::i2a::kernels::Isa::kAvx512, 32, 32)
+#else
+#define I2A_PACKED_GEMM_BF16_AMX_KERNELS(X)
+#endif
+#if defined(__x86_64__)
+#define I2A_PACKED_GEMM_BF16_ISA_KERNELS(X) \
+  X(gemm_packed_bf16, gemm_bf16_dp2_k256_packed_12x32_avx512bf16, ::i2a::kernels::Isa::kAvx512, 12, 32)
+#else
+#define I2A_PACKED_GEMM_BF16_ISA_KERNELS(X)
+#endif
+#define I2A_PACKED_GEMM_BF16_KERNELS(X)                                                        \
+  X(gemm_packed_bf16, gemm_bf16_dp2_k256_packed_1x32_scalar, ::i2a::kernels::Isa::kScalar, 1, 32) \
+  I2A_PACKED_GEMM_BF16_ISA_KERNELS(X)

@@ -4,6 +4,9 @@ add_library(i2a_runtime STATIC
   worker_pool.cpp
   philox_normal.cpp
   ddpm_sampler.cpp
+  ddim_sampler.cpp
+  engine_modes.cpp
+  bf16_weights.cpp
   pose_convert.cpp
   farthest_point_sampling.cpp
   flop_count.cpp

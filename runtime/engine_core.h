@@ -39,6 +39,7 @@ struct Dims {
 struct Buffers {
   // Permanent.
   float* packed = nullptr;
+  uint16_t* packed_bf16 = nullptr;  // opt-in bf16 mode only (bf16_weights.h)
   float* time_table = nullptr;  // T x F: time_emb MLP of every timestep
   // Phase 0.
   float* img = nullptr;
@@ -143,6 +144,7 @@ struct EngineCore {
   std::unique_ptr<kernels::KernelTable> table;
   const kernels::KernelTable* kernels = nullptr;
   Buffers buf;
+  Bf16Weights bf16;  // set when options.head_precision == kBf16
   ArenaReport report;
   InferenceTiming timing;
   std::vector<double> step_ms;   // d.steps, sized at prepare

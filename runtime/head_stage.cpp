@@ -80,6 +80,7 @@ void run_head(EngineCore& core, int64_t b, int64_t L, int64_t t) {
   OpContext ctx = core.ctx(Precision::kFmaK256);
   if (!core.options.reference_head_softmax) ctx.softmax = AttentionSoftmax::kDeferred;
   ctx.fused_attention = !core.options.reference_attention;
+  if (core.options.head_precision != HeadPrecision::kFp32) ctx.bf16 = &core.bf16;  // opt-in
   const LayerScratch sc = head_scratch(core);
   const int64_t F = d.F;
   const int64_t S = L + d.nfps;

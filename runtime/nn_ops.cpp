@@ -41,7 +41,9 @@ AttentionScratchSize attention_scratch_size(const kernels::KernelTable& k, int64
           std::max(max_scores + max_queries, kernels::fused_attention_scratch_floats(max_keys))};
 }
 
-void packed_gemm(const OpContext& ctx, const kernels::PackedGemm& kernel, const kernels::PackedGemmArgs& g) {
+// Kernel: kernels::PackedGemm or PackedGemmBf16 (the same split rules).
+template <class Kernel, class Args>
+void packed_gemm(const OpContext& ctx, const Kernel& kernel, const Args& g) {
   const int64_t macs = g.M * g.N * g.K;
   if (ctx.pool == nullptr || ctx.pool->threads() == 1 || macs < kParallelMacs) {
     kernel.fn(g, {0, g.M, 0, g.N});
@@ -86,6 +88,21 @@ void gemm(const OpContext& ctx, const kernels::GemmArgs& g) {
 
 void linear(const OpContext& ctx, const LinearW& w, const float* x, int64_t ldx, int64_t rows, float* y,
             int64_t ldy, bool relu) {
+  if (ctx.bf16 != nullptr) {  // the opt-in bf16 mode (dp2_k256 contract, packed_gemm_bf16.h)
+    kernels::PackedGemmBf16Args g;
+    g.M = rows;
+    g.N = w.out;
+    g.K = w.in;
+    g.a = x;
+    g.lda = ldx;
+    g.bp = ctx.bf16->of(w);
+    g.c = y;
+    g.ldc = ldy;
+    g.bias_n = w.bias;
+    g.relu = relu;
+    packed_gemm(ctx, ctx.bf16->kernel, g);
+    return;
+  }
   // Every Linear is of the fma_k256 contract (the reference BLAS's order).
   kernels::PackedGemmArgs g;
   g.M = rows;

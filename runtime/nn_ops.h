@@ -27,6 +27,16 @@ kernels::GemmFn gemm_for(const kernels::KernelTable& k, Precision p);
 // 1/sum is applied to the attention output rows).
 enum class AttentionSoftmax : uint8_t { kNormalised, kDeferred };
 
+// The opt-in bf16 copies of the packed Linear weights (bf16_weights.h):
+// the bf16 panels of a LinearW sit at twice its float offset in the
+// permanent section, so no LinearW needs a second pointer.
+struct Bf16Weights {
+  const float* f32_base = nullptr;      // the float32 packed weights (Buffers::packed)
+  const uint16_t* bf16_base = nullptr;  // 2 x as many bf16 elements
+  kernels::PackedGemmBf16 kernel;
+  const uint16_t* of(const LinearW& w) const { return bf16_base + 2 * (w.packed - f32_base); }
+};
+
 struct OpContext {
   const kernels::KernelTable* k = nullptr;
   WorkerPool* pool = nullptr;
@@ -38,6 +48,9 @@ struct OpContext {
   // packed GEMMs around softmax_exp_rows. The same bits either way; only
   // for head dims up to 16 and unpacked keys / values (else the GEMM path).
   bool fused_attention = false;
+  // Opt-in (EngineOptions::head_precision = kBf16, the head only): every
+  // linear() runs the bf16 packed GEMM on these weights; nullptr = fp32.
+  const Bf16Weights* bf16 = nullptr;
 };
 
 // Per-thread scratch of attention(): sized by attention_scratch_size().

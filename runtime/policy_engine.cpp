@@ -6,11 +6,41 @@
 #include <chrono>
 #include <cstring>
 
+#include "runtime/bf16_weights.h"
+#include "runtime/ddim_sampler.h"
 #include "runtime/ddpm_sampler.h"
 #include "runtime/engine_core.h"
 #include "runtime/philox_normal.h"
 
 namespace i2a::runtime {
+
+namespace {
+
+// One trained DDPM update of the sampler state (pos, rot) from the gathered
+// eps (buf.tmp), with the step's noise (injected or drawn, draw 2k+1 / 2k+2).
+void ddpm_update(EngineCore& core, const NoiseSource& noise, int64_t k, int64_t t, int64_t prev_t, int64_t B,
+                 int64_t L, bool clip, float clip_range) {
+  Buffers& buf = core.buf;
+  const DdpmCoefficients cp = ddpm_coefficients(core.w.position_alphas_cumprod, t, prev_t);
+  const DdpmCoefficients cr = ddpm_coefficients(core.w.rotation_alphas_cumprod, t, prev_t);
+  if (t > 0) {
+    if (noise.injected != nullptr) {
+      std::memcpy(buf.z_pos, noise.injected->pos_steps.data.data() + k * B * L * 3,
+                  static_cast<size_t>(B * L * 3) * sizeof(float));
+      std::memcpy(buf.z_rot, noise.injected->rot_steps.data.data() + k * B * L * 6,
+                  static_cast<size_t>(B * L * 6) * sizeof(float));
+    } else {
+      for (int64_t b = 0; b < B; ++b) {
+        fill_normals(noise.seed, static_cast<uint32_t>(2 * k + 1), static_cast<uint32_t>(b), buf.z_pos + b * L * 3, L * 3);
+        fill_normals(noise.seed, static_cast<uint32_t>(2 * k + 2), static_cast<uint32_t>(b), buf.z_rot + b * L * 6, L * 6);
+      }
+    }
+  }
+  ddpm_step(cp, clip, clip_range, buf.pos, buf.tmp, buf.z_pos, B * L * 3, buf.x0_pos, buf.pos);
+  ddpm_step(cr, clip, clip_range, buf.rot, buf.tmp + B * L * 3, buf.z_rot, B * L * 6, buf.x0_rot, buf.rot);
+}
+
+}  // namespace
 
 struct Engine::Impl {
   EngineCore core;
@@ -71,6 +101,16 @@ Status Engine::prepare(const EngineOptions& options) {
   }
   core.table = std::make_unique<kernels::KernelTable>(kernels::kernel_table());
   core.kernels = core.table.get();
+  const bool bf16 = options.head_precision != HeadPrecision::kFp32;
+  kernels::PackedGemmBf16 bf16_kernel;
+  if (bf16) {
+    auto chosen = select_bf16_kernel(*core.kernels, options.head_precision);
+    if (!chosen.is_ok()) {
+      restore();
+      return chosen.status().with_context("prepare: ");
+    }
+    bf16_kernel = chosen.value();
+  }
   core.options = options;
   const model_format::PolicyConfig& c = core.policy->config();
 
@@ -98,6 +138,18 @@ Status Engine::prepare(const EngineOptions& options) {
   d.grip_tokens = d.nhist + (d.token ? 1 : 0);
   d.T = c.diffusion.train_timesteps;
   d.steps = c.diffusion.inference_steps;
+  if (options.sampler == SamplerMode::kDdim) {
+    Status st = check_ddim_steps(options.ddim_steps, d.T);
+    if (!st.is_ok()) {
+      restore();
+      return st.with_context("prepare: ");
+    }
+    d.steps = options.ddim_steps;
+  } else if (options.ddim_steps != 0) {
+    restore();
+    return Status::error("prepare: ddim_steps " + std::to_string(options.ddim_steps) +
+                         " is set but the sampler is ddpm (choose SamplerMode::kDdim)");
+  }
   d.step_ratio = d.T / d.steps;
   d.width = c.backbone_width;
   compute_backbone_sizes(&d);
@@ -128,6 +180,7 @@ Status Engine::prepare(const EngineOptions& options) {
   const int64_t F = d.F, B = d.B, L = d.L, N = d.N, S = d.S;
   req(&b.packed, "packed_weights", binder.packed_floats(), 0, 2);
   req(&b.time_table, "time_table", d.T * F, 0, 2);
+  req(&b.packed_bf16, "packed_weights_bf16", bf16 ? 2 * binder.packed_floats() : 0, 0, 2);
   req(&b.img, "image", 3 * d.H * d.W, 0, 0);
   for (int i = 0; i < 5; ++i) req(&b.act[i], "backbone_act", d.max_act, 0, 0);
   req(&b.cols, options.exact_backbone ? "im2col" : "conv_panels",
@@ -255,6 +308,12 @@ Status Engine::prepare(const EngineOptions& options) {
   }
   core.pool = std::move(pool.value());
   binder.pack(b.packed);
+  if (bf16) {
+    pack_head_weights_bf16(core.w, b.packed, binder.packed_floats(), core.kernels->gemm_packed.nr, b.packed_bf16);
+    core.bf16 = Bf16Weights{b.packed, b.packed_bf16, bf16_kernel};
+    core.report.packed_weight_bytes += align_up(static_cast<size_t>(binder.packed_floats()) * 4);
+    core.report.activation_bytes = total - core.report.packed_weight_bytes;
+  }
   build_time_table(core);
   core.step_ms.assign(static_cast<size_t>(d.steps), 0.0);
   core.image_ms.assign(static_cast<size_t>(d.B * d.ncam), 0.0);
@@ -321,6 +380,7 @@ Status Engine::infer(const PolicyInputs& in, const NoiseSource& noise, std::span
   const Clock::time_point t_encoded = Clock::now();
   const bool clip = c.diffusion.clip_sample;
   const float clip_range = static_cast<float>(c.diffusion.clip_sample_range);
+  const bool ddim = core.options.sampler == SamplerMode::kDdim;  // opt-in: no per-step noise
   for (int64_t k = 0; k < d.steps; ++k) {
     const Clock::time_point t_step = Clock::now();
     const int64_t t = (d.steps - 1 - k) * d.step_ratio;
@@ -333,28 +393,19 @@ Status Engine::infer(const PolicyInputs& in, const NoiseSource& noise, std::span
       }
       emit(obs, "steps_eps", {d.steps, B, L, 10}, k * B * L * 10, buf.eps, B * L * 10);
     }
-    const DdpmCoefficients cp = ddpm_coefficients(core.w.position_alphas_cumprod, t, prev_t);
-    const DdpmCoefficients cr = ddpm_coefficients(core.w.rotation_alphas_cumprod, t, prev_t);
-    if (t > 0) {
-      if (noise.injected != nullptr) {
-        std::memcpy(buf.z_pos, noise.injected->pos_steps.data.data() + k * B * L * 3,
-                    static_cast<size_t>(B * L * 3) * sizeof(float));
-        std::memcpy(buf.z_rot, noise.injected->rot_steps.data.data() + k * B * L * 6,
-                    static_cast<size_t>(B * L * 6) * sizeof(float));
-      } else {
-        for (int64_t b = 0; b < B; ++b) {
-          fill_normals(noise.seed, static_cast<uint32_t>(2 * k + 1), static_cast<uint32_t>(b), buf.z_pos + b * L * 3, L * 3);
-          fill_normals(noise.seed, static_cast<uint32_t>(2 * k + 2), static_cast<uint32_t>(b), buf.z_rot + b * L * 6, L * 6);
-        }
-      }
-    }
     // eps is (B, L, 10): gather the position / rotation parts.
     for (int64_t r = 0; r < B * L; ++r) {
       std::memcpy(buf.tmp + r * 3, buf.eps + r * 10, 3 * sizeof(float));
       std::memcpy(buf.tmp + B * L * 3 + r * 6, buf.eps + r * 10 + 3, 6 * sizeof(float));
     }
-    ddpm_step(cp, clip, clip_range, buf.pos, buf.tmp, buf.z_pos, B * L * 3, buf.x0_pos, buf.pos);
-    ddpm_step(cr, clip, clip_range, buf.rot, buf.tmp + B * L * 3, buf.z_rot, B * L * 6, buf.x0_rot, buf.rot);
+    if (ddim) {
+      const DdimCoefficients cp = ddim_coefficients(core.w.position_alphas_cumprod, t, prev_t);
+      const DdimCoefficients cr = ddim_coefficients(core.w.rotation_alphas_cumprod, t, prev_t);
+      ddim_step(cp, clip, clip_range, buf.pos, buf.tmp, B * L * 3, buf.x0_pos, buf.pos);
+      ddim_step(cr, clip, clip_range, buf.rot, buf.tmp + B * L * 3, B * L * 6, buf.x0_rot, buf.rot);
+    } else {
+      ddpm_update(core, noise, k, t, prev_t, B, L, clip, clip_range);
+    }
     emit(obs, "steps_x0_pos", {d.steps, B, L, 3}, k * B * L * 3, buf.x0_pos, B * L * 3);
     emit(obs, "steps_x0_rot", {d.steps, B, L, 6}, k * B * L * 6, buf.x0_rot, B * L * 6);
     emit(obs, "steps_prev_pos", {d.steps, B, L, 3}, k * B * L * 3, buf.pos, B * L * 3);

@@ -7,7 +7,8 @@
 //            maximum batch B and trajectory length L, precompute
 //            input-independent tables, start the worker thread;
 //   infer    validate the inputs up front (the only checks that can fail),
-//            then run encoder, 100 denoising steps and output conversion
+//            then run encoder, the denoising steps (100 trained DDPM steps
+//            unless an opt-in mode is chosen) and output conversion
 //            with no allocation, no lock and no I/O.
 // Results are bit-identical across runs and for 1 or 2 threads.
 // Not thread-safe: one infer() at a time per Engine.
@@ -24,6 +25,19 @@
 #include "runtime/tensor_observer.h"
 
 namespace i2a::runtime {
+
+// Opt-in faster modes (docs/runtime.md §10), never the default; each
+// changes the result, and `i2a bench` reports by how much.
+enum class SamplerMode {
+  kDdpm,  // the trained DDPM, diffusion.inference_steps steps: the reference's results
+  kDdim,  // deterministic DDIM (eta 0, ddim_sampler.h) over EngineOptions::ddim_steps timesteps
+};
+enum class HeadPrecision {
+  kFp32,        // float32 Linear layers (the fma_k256 contract): the reference's results
+  kBf16,        // the head's Linear layers in bf16, float32 accumulation: AMX-BF16 tiles where
+                // the CPU and OS allow them, else AVX512-BF16 (packed_gemm_bf16.h)
+  kBf16Avx512,  // the same on AVX512-BF16 only (the dp2_k256 contract's bits on every such CPU)
+};
 
 struct EngineOptions {
   int threads = 1;         // 1 or 2
@@ -50,6 +64,17 @@ struct EngineOptions {
   // true = per head two packed GEMMs around softmax_exp (the path before
   // it). The same bits either way (tested); kept to measure against.
   bool reference_attention = false;
+  // Opt-in: the denoising sampler. kDdim runs ddim_steps head calls (N in
+  // 1..T dividing the T trained timesteps, else prepare refuses it by name)
+  // from the same initial sample x_T as the DDPM path for the same seed,
+  // and draws no other noise.
+  SamplerMode sampler = SamplerMode::kDdpm;
+  int64_t ddim_steps = 0;
+  // Opt-in: the denoising head's Linear layers in bf16 (weights converted at
+  // prepare, activations at the tile, float32 accumulation; attention,
+  // LayerNorm and the encoder stay float32). Needs AVX512-BF16: prepare
+  // refuses it by name on a CPU or kernel table without it.
+  HeadPrecision head_precision = HeadPrecision::kFp32;
 };
 
 struct ArenaReport {

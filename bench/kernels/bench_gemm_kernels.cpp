@@ -3,7 +3,8 @@
 // convolutions through every implicit-GEMM variant, and the convolutions'
 // column-panel packers alone, as GFLOP/s and as a share of the one-core FMA
 // peak of the variant's ISA measured in the same run (kernels/peak/
-// fma_peak.h), next to the unpacked fma_k256 kernel the engine used before.
+// fma_peak.h), next to the unpacked fma_k256 kernel the engine used before;
+// the opt-in bf16 kernels at the same GEMM shapes where the CPU runs them.
 // Wall-clock median, p99 and worst of the repetitions, and the median of the
 // thread's CPU time, from which GFLOP/s and the share are computed: on a
 // shared machine a window of milliseconds is often preempted, which the wall
@@ -22,6 +23,7 @@
 #include "kernels/conv2d/conv_gemm.h"
 #include "kernels/dispatch.h"
 #include "kernels/gemm/packed_gemm.h"
+#include "kernels/gemm/packed_gemm_bf16.h"
 #include "kernels/kernel_list.h"
 #include "kernels/peak/fma_peak.h"
 
@@ -159,6 +161,30 @@ int main(int argc, char** argv) {
   }
     I2A_PACKED_GEMM_KERNELS(I2A_BENCH)
 #undef I2A_BENCH
+    // The opt-in bf16 kernels (packed_gemm_bf16.h): the share is of the
+    // float32 FMA peak, so above 100 % is possible (two multiply-adds per
+    // lane and instruction); the ratio to the fp32 kernel is the point.
+#define I2A_BENCH_BF16(fn, nr, runs, isa)                                                                        \
+  if (runs) {                                   \
+    std::vector<uint16_t> packed(static_cast<size_t>(packed_b_bf16_elements(s.K, s.N, nr)));                     \
+    pack_b_bf16_from_rows(w.data(), s.K, s.N, s.K, nr, packed.data());                                           \
+    PackedGemmBf16Args g;                                                                                        \
+    g.M = s.M, g.N = s.N, g.K = s.K, g.a = a.data(), g.lda = s.K, g.bp = packed.data(), g.c = c.data();         \
+    g.ldc = s.N, g.bias_n = bias.data();                                                                         \
+    const Stats st = time_us([&] { fn(g, {0, g.M, 0, g.N}); }, isa == Isa::kScalar ? 3 : r);                    \
+    const double gf = flop / st.cpu_median * 1e-3;                                                               \
+    std::printf("  %-42s median %9.1f us  p99 %9.1f  worst %9.1f  cpu %9.1f us  %7.1f GFLOP/s  %5.1f %% of %s fp32 peak\n", \
+                #fn, st.median, st.p99, st.worst, st.cpu_median, gf, 100.0 * gf / peak[static_cast<int>(isa)],   \
+                isa_name(isa));                                                                                  \
+  }
+#define I2A_BENCH(family, fn, isa, mr, nr) \
+  I2A_BENCH_BF16(fn, nr, isa == Isa::kScalar || (isa_supported(isa) && cpu_has_avx512_bf16()), isa)
+    I2A_PACKED_GEMM_BF16_KERNELS(I2A_BENCH)
+#undef I2A_BENCH
+#define I2A_BENCH(family, fn, isa, mr, nr) I2A_BENCH_BF16(fn, nr, cpu_has_amx_bf16() && amx_bf16_permitted(), isa)
+    I2A_PACKED_GEMM_BF16_AMX_KERNELS(I2A_BENCH)
+#undef I2A_BENCH
+#undef I2A_BENCH_BF16
   }
 
   // The backbone's convolutions (paper config: CLIP ModifiedResNet-50 at

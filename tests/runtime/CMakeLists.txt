@@ -12,7 +12,7 @@ i2a_add_gtest(runtime_unit_test
           fps_test.cpp position_code_test.cpp
   LIBS i2a_runtime_test_support)
 i2a_add_gtest(runtime_engine_test
-  SOURCES engine_determinism_test.cpp bad_input_test.cpp
+  SOURCES engine_determinism_test.cpp bad_input_test.cpp ddim_test.cpp bf16_mode_test.cpp
   LIBS i2a_runtime_test_support)
 i2a_add_gtest(runtime_golden_test
   SOURCES engine_golden_test.cpp

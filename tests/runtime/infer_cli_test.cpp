@@ -11,6 +11,7 @@
 #include <filesystem>
 #include <fstream>
 
+#include "kernels/dispatch.h"
 #include "runtime/philox_normal.h"
 #include "tests/runtime/runtime_test_support.h"
 
@@ -220,6 +221,60 @@ TEST_F(InferCli, BadInputExitsNonZeroNamingFileAndProblem) {
   EXPECT_EQ(r.code, 2) << r.err;
   r = run_cli("infer --inputs x", dir_);
   EXPECT_EQ(r.code, 2);
+}
+
+// The opt-in modes on the command line: ddim:N runs N steps (its dumps say
+// so) and gives another trajectory; bad modes are refused by name.
+TEST_F(InferCli, OptInModesRunOrAreRefusedByName) {
+  const std::string base = "infer --policy '" + policy_ + "' --inputs '" + inputs_dir_ + "' --seed 3 --out '" + dir_;
+  auto r = run_cli(base + "/default'", dir_);
+  ASSERT_EQ(r.code, 0) << r.err;
+  r = run_cli(base + "/ddim' --sampler ddim:5 --dump", dir_);
+  ASSERT_EQ(r.code, 0) << r.err;
+  auto eps = read_npy(dir_ + "/ddim/steps_eps.npy");
+  ASSERT_TRUE(eps.is_ok());
+  EXPECT_EQ(eps.value().shape, (std::vector<int64_t>{5, 2, 3, 10}));
+  EXPECT_NE(read_file(dir_ + "/default/output_trajectory.npy"), read_file(dir_ + "/ddim/output_trajectory.npy"));
+  r = run_cli(base + "/ddpm' --sampler ddpm --precision fp32", dir_);
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_EQ(read_file(dir_ + "/default/output_trajectory.npy"), read_file(dir_ + "/ddpm/output_trajectory.npy"));
+
+  r = run_cli(base + "/bad' --sampler ddim:7", dir_);
+  EXPECT_EQ(r.code, 1);
+  EXPECT_NE(r.err.find("sampler ddim: steps 7 must be in 1..100 and divide"), std::string::npos) << r.err;
+  r = run_cli(base + "/bad' --sampler ddim:0", dir_);
+  EXPECT_EQ(r.code, 1);
+  EXPECT_NE(r.err.find("steps 0"), std::string::npos) << r.err;
+  r = run_cli(base + "/bad' --sampler fast", dir_);
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("sampler 'fast': expected ddpm or ddim:N"), std::string::npos) << r.err;
+  r = run_cli(base + "/bad' --precision fp16", dir_);
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("precision 'fp16': expected fp32, bf16 or bf16-avx512"), std::string::npos) << r.err;
+  // bf16 runs where the CPU has avx512_bf16 and is refused by name elsewhere;
+  // I2A_ISA=avx2 forces a kernel table without it.
+  ASSERT_TRUE(kernels::init_kernels().is_ok());
+  r = run_cli(base + "/bf16' --precision bf16", dir_);
+  if (kernels::kernel_table().gemm_packed_bf16.fn != nullptr) {
+    ASSERT_EQ(r.code, 0) << r.err;
+    EXPECT_NE(read_file(dir_ + "/default/output_trajectory.npy"), read_file(dir_ + "/bf16/output_trajectory.npy"));
+  } else {
+    EXPECT_EQ(r.code, 1);
+    EXPECT_NE(r.err.find("precision bf16: needs AVX512-BF16"), std::string::npos) << r.err;
+  }
+  if (kernels::isa_supported(kernels::Isa::kAvx2)) {
+    const char* was = std::getenv("I2A_ISA");
+    const std::string saved = was != nullptr ? was : "";
+    setenv("I2A_ISA", "avx2", 1);
+    r = run_cli(base + "/avx2' --precision bf16", dir_);
+    if (was != nullptr) {
+      setenv("I2A_ISA", saved.c_str(), 1);
+    } else {
+      unsetenv("I2A_ISA");
+    }
+    EXPECT_EQ(r.code, 1);
+    EXPECT_NE(r.err.find("precision bf16: needs AVX512-BF16"), std::string::npos) << r.err;
+  }
 }
 
 }  // namespace

@@ -14,6 +14,7 @@
 
 #include "tests/runtime/runtime_test_support.h"
 
+#include "kernels/dispatch.h"
 #include "tests/common/counting_allocator.h"
 
 namespace i2a::runtime {
@@ -65,6 +66,36 @@ TEST(ZeroAllocation, ThousandInferencesAfterPrepare) {
   const long n = count_allocations_over(*e.value(), inputs->inputs, 1000, out);
   std::printf("allocations during 1000 inferences: %ld (arena %zu bytes)\n", n, e.value()->arena_report().total_bytes);
   EXPECT_EQ(n, 0);
+}
+
+// The opt-in modes allocate nothing after prepare either.
+TEST(ZeroAllocation, OptInModesAfterPrepare) {
+  if (!I2A_COUNTING_ALLOCATOR) GTEST_SKIP() << "counting allocator disabled under sanitizers";
+  const auto config = tiny_config(true, true, 2, 10);
+  const std::string path = write_tiny_policy(config, 21, "zero_alloc_modes");
+  auto e = Engine::load(path);
+  ASSERT_TRUE(e.is_ok());
+  EngineOptions o;
+  o.threads = 2;
+  o.max_batch = 2;
+  o.max_traj_len = 2;
+  o.sampler = SamplerMode::kDdim;
+  o.ddim_steps = 5;
+  ASSERT_TRUE(e.value()->prepare(o).is_ok());
+  auto inputs = make_inputs(config, 2, 2, 3);
+  std::vector<float> out(32);
+  const long n = count_allocations_over(*e.value(), inputs->inputs, 300, out);
+  std::printf("allocations during 300 inferences with sampler ddim:5: %ld\n", n);
+  EXPECT_EQ(n, 0);
+  if (kernels::kernel_table().gemm_packed_bf16.fn == nullptr) {
+    std::printf("note: no avx512_bf16 on this CPU: the bf16 mode is not counted\n");
+    return;
+  }
+  o.head_precision = HeadPrecision::kBf16;
+  ASSERT_TRUE(e.value()->prepare(o).is_ok());
+  const long n16 = count_allocations_over(*e.value(), inputs->inputs, 300, out);
+  std::printf("allocations during 300 inferences with sampler ddim:5, precision bf16: %ld\n", n16);
+  EXPECT_EQ(n16, 0);
 }
 
 TEST(ZeroAllocation, OfficialSmallSizeAndPaperArena) {

@@ -1,5 +1,5 @@
 // i2a bench [--policy POLICY | --config paper|small] [--inputs DIR] [--threads 1|2]
-//           [--runs N] [--json FILE]
+//           [--runs N] [--json FILE] [--sampler ddpm|ddim:N] [--precision fp32|bf16|bf16-avx512]
 //
 // Per-stage inference timing on the machine at hand: load (open + prepare),
 // backbone + FPN per camera image, the rest of the encoder, one denoising
@@ -14,8 +14,18 @@
 // without --inputs (a directory as for `i2a infer`, B = 1) the inputs are
 // seeded synthetic ones.
 // `--steps N` is accepted as a synonym of --runs N.
+// With an opt-in faster mode (--sampler ddim:N, --precision bf16;
+// docs/runtime.md §10) the
+// stages are timed in that mode, and a second engine with the default
+// options (the trained 100-step fp32 DDPM) runs alternately with it on the
+// same inputs and seed: the report gives the mode's measured deviation from
+// that result (max |delta| of position in metres, rotation in radians,
+// openness), for scale the default's own spread between seeds 1 and 2, and
+// both full-inference and denoising-step times (wall and process CPU time).
 #include <algorithm>
 #include <chrono>
+#include <cmath>
+#include <ctime>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -29,6 +39,7 @@
 #include "kernels/peak/fma_peak.h"
 #include "model_format/policy_writer.h"
 #include "model_format/synthetic_policy.h"
+#include "runtime/engine_modes.h"
 #include "runtime/flop_count.h"
 #include "runtime/input_files.h"
 #include "runtime/policy_engine.h"
@@ -42,11 +53,44 @@ using Clock = std::chrono::steady_clock;
 int usage() {
   std::fprintf(stderr,
                "usage: i2a bench [--policy POLICY | --config paper|small] [--inputs DIR] [--threads 1|2] "
-               "[--runs N] [--json FILE]\n");
+               "[--runs N] [--json FILE] [--sampler ddpm|ddim:N] [--precision fp32|bf16|bf16-avx512]\n");
   return 2;
 }
 
 double ms_since(Clock::time_point t) { return std::chrono::duration<double, std::milli>(Clock::now() - t).count(); }
+
+// Process CPU time (all threads): on a shared machine the wall clock also
+// counts other processes' time slices.
+double cpu_ms() {
+  timespec ts{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) * 1e3 + static_cast<double>(ts.tv_nsec) * 1e-6;
+}
+
+// Max |delta| between two (L, 8) outputs [xyz, quaternion, openness]:
+// position (m), rotation (rad, the angle between the two orientations,
+// q and -q alike) and openness.
+struct Deviation {
+  double position_m = 0, rotation_rad = 0, openness = 0;
+};
+
+Deviation deviation_of(const std::vector<float>& a, const std::vector<float>& b) {
+  Deviation d;
+  for (size_t r = 0; r + 8 <= a.size(); r += 8) {
+    for (size_t i = 0; i < 3; ++i)
+      d.position_m = std::max(d.position_m, std::fabs(static_cast<double>(a[r + i]) - static_cast<double>(b[r + i])));
+    double dot = 0, na = 0, nb = 0;
+    for (size_t i = 3; i < 7; ++i) {
+      dot += static_cast<double>(a[r + i]) * static_cast<double>(b[r + i]);
+      na += static_cast<double>(a[r + i]) * static_cast<double>(a[r + i]);
+      nb += static_cast<double>(b[r + i]) * static_cast<double>(b[r + i]);
+    }
+    const double c = std::min(1.0, std::fabs(dot) / std::sqrt(na * nb));
+    d.rotation_rad = std::max(d.rotation_rad, 2.0 * std::acos(c));
+    d.openness = std::max(d.openness, std::fabs(static_cast<double>(a[r + 7]) - static_cast<double>(b[r + 7])));
+  }
+  return d;
+}
 
 struct Stat {
   double median = 0, p99 = 0, max = 0;
@@ -143,6 +187,7 @@ int fail(const std::string& msg) {
 int bench_main(int argc, char** argv) {
   std::string policy, config = "paper", json, inputs_dir;
   int threads = 2, runs = 3;
+  runtime::EngineOptions options;
   for (int i = 1; i < argc; ++i) {
     const bool has_value = i + 1 < argc;
     if (std::strcmp(argv[i], "--policy") == 0 && has_value) {
@@ -156,6 +201,16 @@ int bench_main(int argc, char** argv) {
       runs = std::atoi(argv[++i]);
     } else if (std::strcmp(argv[i], "--inputs") == 0 && has_value) {
       inputs_dir = argv[++i];
+    } else if (std::strcmp(argv[i], "--sampler") == 0 && has_value) {
+      if (Status st = runtime::parse_sampler_mode(argv[++i], &options); !st.is_ok()) {
+        std::fprintf(stderr, "i2a bench: %s\n", st.message().c_str());
+        return 2;
+      }
+    } else if (std::strcmp(argv[i], "--precision") == 0 && has_value) {
+      if (Status st = runtime::parse_precision(argv[++i], &options); !st.is_ok()) {
+        std::fprintf(stderr, "i2a bench: %s\n", st.message().c_str());
+        return 2;
+      }
     } else if (std::strcmp(argv[i], "--json") == 0 && has_value) {
       json = argv[++i];
     } else {
@@ -183,7 +238,6 @@ int bench_main(int argc, char** argv) {
   }
   const double peak1_start = measure_peak(isa, 1), peakn_start = measure_peak(isa, threads);
 
-  runtime::EngineOptions options;
   options.threads = threads;
   options.max_batch = 1;
   options.max_traj_len = 1;
@@ -209,11 +263,38 @@ int bench_main(int argc, char** argv) {
       return fail("inputs '" + inputs_dir + "': the benchmark runs B = 1, L = 1");
     x.in = loaded->inputs;
   }
-  std::vector<float> out(8);
+  // An opt-in mode is measured against the default engine (trained sampler,
+  // fp32) on the same inputs and seed, alternating run by run so that both
+  // see the same load.
+  const bool opt_in = !runtime::is_default_mode(options);
+  std::unique_ptr<runtime::Engine> reference;
+  if (opt_in) {
+    auto e = runtime::Engine::load(policy);
+    if (!e.is_ok()) return fail(e.status().message());
+    runtime::EngineOptions ref_options;
+    ref_options.threads = threads;
+    ref_options.max_batch = 1;
+    ref_options.max_traj_len = 1;
+    if (Status st = e.value()->prepare(ref_options); !st.is_ok()) return fail(st.message());
+    reference = std::move(e.value());
+  }
+  std::vector<float> out(8), ref_out(8);
+  std::vector<double> cpu_total_ms, ref_total_ms, ref_cpu_ms, ref_step_ms;
   for (int r = 0; r <= runs; ++r) {  // run 0: uncached (first call of an episode)
     runtime::NoiseSource n;
     n.seed = 1;
+    if (reference != nullptr) {
+      const double c0 = cpu_ms();
+      if (Status st = reference->infer(x.in, n, ref_out); !st.is_ok()) return fail(st.message());
+      if (r > 0) {
+        ref_cpu_ms.push_back(cpu_ms() - c0);
+        ref_total_ms.push_back(reference->last_timing().total_ms);
+        for (double v : reference->last_step_times()) ref_step_ms.push_back(v);
+      }
+    }
+    const double c0 = cpu_ms();
     if (Status st = engine->infer(x.in, n, out); !st.is_ok()) return fail(st.message());
+    const double cpu = cpu_ms() - c0;
     const runtime::InferenceTiming& t = engine->last_timing();
     for (double v : engine->last_image_times()) image_ms.push_back(v);
     if (r == 0) {
@@ -223,19 +304,24 @@ int bench_main(int argc, char** argv) {
     rest_ms.push_back(t.encoder_ms - t.images_ms);
     for (double v : engine->last_step_times()) step_ms.push_back(v);
     total_ms.push_back(t.total_ms);
+    cpu_total_ms.push_back(cpu);
   }
   const double peak1 = std::max(peak1_start, measure_peak(isa, 1));
   const double peakn = std::max(peakn_start, measure_peak(isa, threads));
 
   const runtime::StageFlops flops = runtime::count_flops(c, 1, 1);
-  const double steady_flops = flops.full_inference - flops.backbone_fpn * (c.num_cameras - 1);
+  const int64_t steps = static_cast<int64_t>(engine->last_step_times().size());
+  const double steady_flops = flops.backbone_fpn + flops.encoder_rest + flops.denoising_step * static_cast<double>(steps);
   const StageResult stages[] = {{"load", stat_of(load_ms), 0},
                                 {"backbone_fpn", stat_of(image_ms), flops.backbone_fpn},
                                 {"encoder_rest", stat_of(rest_ms), flops.encoder_rest},
                                 {"denoising_step", stat_of(step_ms), flops.denoising_step},
                                 {"full_inference", stat_of(total_ms), steady_flops}};
-  std::printf("i2a bench: %s, isa %s, %d thread%s, %d runs (B = 1, L = 1, %u steps)\n", policy.c_str(),
-              kernels::isa_name(isa), threads, threads > 1 ? "s" : "", runs, c.diffusion.inference_steps);
+  const std::string mode = "sampler " + runtime::sampler_mode_name(options) + ", precision " +
+                           runtime::precision_name(options) + runtime::bf16_kernel_note(options, kernels::kernel_table());
+  std::printf("i2a bench: %s, isa %s, %d thread%s, %d runs (B = 1, L = 1, %lld steps, %s%s)\n", policy.c_str(),
+              kernels::isa_name(isa), threads, threads > 1 ? "s" : "", runs, static_cast<long long>(steps),
+              mode.c_str(), opt_in ? ": OPT-IN faster mode, not the default" : ", the default");
   std::printf("FMA peak (16 chains, unrolled): 1 core %.1f GFLOP/s, %d cores %.1f GFLOP/s (start %.1f / %.1f)\n",
               peak1, threads, peakn, peak1_start, peakn_start);
   std::printf("%-16s %10s %10s %10s %9s %9s %8s\n", "stage", "median ms", "p99 ms", "max ms", "GFLOP", "GFLOP/s",
@@ -246,6 +332,31 @@ int bench_main(int argc, char** argv) {
                 s.flops * 1e-9, gf, 100.0 * gf / peakn);
   }
   std::printf("full inference uncached (first call, goal camera computed): %.1f ms\n", uncached_ms);
+  const Stat cpu_stat = stat_of(cpu_total_ms), ref_stat = stat_of(ref_total_ms), ref_cpu_stat = stat_of(ref_cpu_ms);
+  const Stat ref_step_stat = stat_of(ref_step_ms);
+  Deviation dev, spread;
+  if (opt_in) {
+    dev = deviation_of(out, ref_out);
+    // Scale: the default sampler's own spread between two seeds (DDPM draws
+    // noise at every step; DDIM draws only x_T), so a deviation of that
+    // order is the sampler's randomness, not an error of the mode.
+    std::vector<float> seed2(8);
+    runtime::NoiseSource n2;
+    n2.seed = 2;
+    if (Status st = reference->infer(x.in, n2, seed2); !st.is_ok()) return fail(st.message());
+    spread = deviation_of(seed2, ref_out);
+    std::printf("opt-in mode (%s): deviation from the %u-step fp32 DDPM result (same inputs, seed 1): position "
+                "%.3g m, rotation %.3g rad, openness %.3g\n",
+                mode.c_str(), c.diffusion.inference_steps, dev.position_m, dev.rotation_rad, dev.openness);
+    std::printf("  for scale, the default's seed 2 against seed 1: position %.3g m, rotation %.3g rad, openness %.3g\n",
+                spread.position_m, spread.rotation_rad, spread.openness);
+    std::printf("opt-in mode (%s): full inference median %.1f ms wall / %.1f ms CPU against the default's %.1f / "
+                "%.1f ms (alternated, %d runs each): %.3fx wall, %.3fx CPU\n",
+                mode.c_str(), stages[4].time.median, cpu_stat.median, ref_stat.median, ref_cpu_stat.median, runs,
+                stages[4].time.median / ref_stat.median, cpu_stat.median / ref_cpu_stat.median);
+    std::printf("opt-in mode (%s): denoising step median %.2f ms against the default's %.2f ms: %.3fx\n", mode.c_str(),
+                stages[3].time.median, ref_step_stat.median, stages[3].time.median / ref_step_stat.median);
+  }
 
   if (!json.empty()) {
     FILE* f = std::fopen(json.c_str(), "w");
@@ -254,6 +365,27 @@ int bench_main(int argc, char** argv) {
                  policy.c_str(), kernels::isa_name(isa), threads, runs);
     std::fprintf(f, "  \"peak_gflops_1core\": %.3f,\n  \"peak_gflops\": %.3f,\n", peak1, peakn);
     std::fprintf(f, "  \"full_inference_uncached_ms\": %.3f,\n", uncached_ms);
+    std::fprintf(f, "  \"full_inference_cpu_median_ms\": %.3f,\n", cpu_stat.median);
+    std::fprintf(f, "  \"sampler\": \"%s\",\n  \"precision\": \"%s\",\n  \"opt_in_mode\": %s,\n",
+                 runtime::sampler_mode_name(options).c_str(), runtime::precision_name(options),
+                 opt_in ? "true" : "false");
+    if (opt_in) {
+      std::fprintf(f,
+                   "  \"deviation_from_default\": {\"reference\": \"ddpm %u steps, fp32\", \"position_m\": %.6g, "
+                   "\"rotation_rad\": %.6g, \"openness\": %.6g},\n",
+                   c.diffusion.inference_steps, dev.position_m, dev.rotation_rad, dev.openness);
+      std::fprintf(f,
+                   "  \"default_seed_spread\": {\"seeds\": [1, 2], \"position_m\": %.6g, \"rotation_rad\": %.6g, "
+                   "\"openness\": %.6g},\n",
+                   spread.position_m, spread.rotation_rad, spread.openness);
+      std::fprintf(f,
+                   "  \"default_full_inference\": {\"median_ms\": %.4f, \"cpu_median_ms\": %.4f, \"wall_ratio\": %.4f, "
+                   "\"cpu_ratio\": %.4f},\n",
+                   ref_stat.median, ref_cpu_stat.median, stages[4].time.median / ref_stat.median,
+                   cpu_stat.median / ref_cpu_stat.median);
+      std::fprintf(f, "  \"default_denoising_step\": {\"median_ms\": %.4f, \"ratio\": %.4f},\n", ref_step_stat.median,
+                   stages[3].time.median / ref_step_stat.median);
+    }
     for (const StageResult& s : stages) {
       const double gf = s.flops > 0 && s.time.median > 0 ? s.flops / s.time.median * 1e-6 : 0;
       std::fprintf(f,

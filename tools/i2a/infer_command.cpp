@@ -1,11 +1,16 @@
 // i2a infer --policy POLICY --inputs DIR --out DIR [--noise DIR] [--seed N]
 //           [--decisions DIR] [--threads N] [--exact-backbone] [--dump]
+//           [--sampler ddpm|ddim:N] [--precision fp32|bf16|bf16-avx512]
 //
 // Runs one inference and writes DIR/output_trajectory.npy (B, L, 8); with
 // --dump also every intermediate under the official manifest's names.
 // --decisions DIR replays the reference's farthest point sampling picks
 // (DIR/fps_indices.npy, int64 (B, nfps)) as --noise replays its draws.
-// --exact-backbone selects the double-accumulating backbone convolutions. Exit
+// --exact-backbone selects the double-accumulating backbone convolutions.
+// --sampler ddim:N is an opt-in faster mode (N deterministic DDIM steps over
+// the trained schedule, docs/runtime.md §10; not the reference's result), and
+// so is --precision bf16 (the head's Linear layers in bf16: AMX-BF16 tiles
+// where available, else AVX512-BF16; bf16-avx512 forces the latter). Exit
 // codes: 0 ok, 1 failure (one line naming the file and the problem), 2 usage.
 #include <chrono>
 #include <cstdio>
@@ -17,6 +22,7 @@
 #include <vector>
 
 #include "common/npy.h"
+#include "runtime/engine_modes.h"
 #include "runtime/input_files.h"
 #include "runtime/policy_engine.h"
 #include "tools/i2a/commands.h"
@@ -27,7 +33,8 @@ namespace {
 int usage() {
   std::fprintf(stderr,
                "usage: i2a infer --policy POLICY --inputs DIR --out DIR [--noise DIR] [--seed N] "
-               "[--decisions DIR] [--threads 1|2] [--exact-backbone] [--dump]\n");
+               "[--decisions DIR] [--threads 1|2] [--exact-backbone] [--dump] [--sampler ddpm|ddim:N] "
+               "[--precision fp32|bf16|bf16-avx512]\n");
   return 2;
 }
 
@@ -83,6 +90,7 @@ int infer_main(int argc, char** argv) {
   uint64_t seed = 0;
   int threads = 1;
   bool dump = false, exact_backbone = false;
+  runtime::EngineOptions options;
   for (int i = 1; i < argc; ++i) {
     const bool has_value = i + 1 < argc;
     if (std::strcmp(argv[i], "--policy") == 0 && has_value) {
@@ -105,6 +113,16 @@ int infer_main(int argc, char** argv) {
       decisions_dir = argv[++i];
     } else if (std::strcmp(argv[i], "--exact-backbone") == 0) {
       exact_backbone = true;
+    } else if (std::strcmp(argv[i], "--sampler") == 0 && has_value) {
+      if (Status st = runtime::parse_sampler_mode(argv[++i], &options); !st.is_ok()) {
+        std::fprintf(stderr, "i2a infer: %s\n", st.message().c_str());
+        return 2;
+      }
+    } else if (std::strcmp(argv[i], "--precision") == 0 && has_value) {
+      if (Status st = runtime::parse_precision(argv[++i], &options); !st.is_ok()) {
+        std::fprintf(stderr, "i2a infer: %s\n", st.message().c_str());
+        return 2;
+      }
     } else if (std::strcmp(argv[i], "--dump") == 0) {
       dump = true;
     } else {
@@ -139,7 +157,6 @@ int infer_main(int argc, char** argv) {
   }
   const runtime::PolicyInputs& in = loaded.value()->inputs;
   const int64_t batch = in.rgb.present() ? in.rgb.dim(0) : 1;
-  runtime::EngineOptions options;
   options.threads = threads;
   options.exact_backbone = exact_backbone;
   options.max_batch = std::max<int64_t>(batch, 1);

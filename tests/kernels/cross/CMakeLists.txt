@@ -33,7 +33,7 @@ set(T ${I2A_ROOT}/tests/kernels)
 add_executable(kernels_test ${T}/gemm_test.cpp ${T}/packed_gemm_test.cpp ${T}/vector_kernels_test.cpp
                             ${T}/conv_gemm_test.cpp ${T}/conv2d_test.cpp ${T}/elementwise_kernels_test.cpp
                             ${T}/dispatch_test.cpp ${T}/softmax_exp_test.cpp
-                            ${T}/fused_attention_test.cpp)
+                            ${T}/fused_attention_test.cpp ${T}/packed_gemm_bf16_test.cpp)
 target_include_directories(kernels_test PRIVATE ${I2A_ROOT})
 target_link_libraries(kernels_test PRIVATE i2a_kernels gtest gtest_main i2a_warnings)
 enable_testing()
