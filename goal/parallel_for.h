@@ -5,6 +5,7 @@
 #pragma once
 
 #include <algorithm>
+#include <atomic>
 #include <cstddef>
 #include <thread>
 #include <vector>
@@ -30,24 +31,26 @@ void parallel_for(size_t n, int threads, Fn&& fn) {
   for (std::thread& w : workers) w.join();
 }
 
-// Runs fn(i) for every task i in [0, n), tasks split into `threads`
-// contiguous blocks regardless of n (tasks here are coarse: one hypothesis
-// each). Each task must write only its own outputs.
+// Runs fn(i) for every task i in [0, n) on up to `threads` threads (tasks
+// here are coarse: one hypothesis each). Each thread takes the next task
+// not yet taken, so that a few long tasks (refinements that start far off)
+// do not leave a thread idle behind a fixed split; which thread runs a task
+// changes nothing, because each task must write only its own outputs.
 template <typename Fn>
 void parallel_tasks(size_t n, int threads, Fn&& fn) {
   const size_t t = std::min(static_cast<size_t>(std::clamp(threads, 1, 64)), std::max<size_t>(n, 1));
-  const auto run = [&fn](size_t b, size_t e) {
-    for (size_t i = b; i < e; ++i) fn(i);
-  };
   if (t <= 1) {
-    run(0, n);
+    for (size_t i = 0; i < n; ++i) fn(i);
     return;
   }
+  std::atomic<size_t> next{0};
+  const auto run = [&fn, &next, n] {
+    for (size_t i = next.fetch_add(1, std::memory_order_relaxed); i < n; i = next.fetch_add(1, std::memory_order_relaxed)) fn(i);
+  };
   std::vector<std::thread> workers;
   workers.reserve(t - 1);
-  const size_t chunk = (n + t - 1) / t;
-  for (size_t k = 1; k < t; ++k) workers.emplace_back(run, std::min(n, k * chunk), std::min(n, (k + 1) * chunk));
-  run(0, std::min(n, chunk));
+  for (size_t k = 1; k < t; ++k) workers.emplace_back(run);
+  run();
   for (std::thread& w : workers) w.join();
 }
 

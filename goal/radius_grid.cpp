@@ -72,6 +72,21 @@ RadiusGrid::Block RadiusGrid::block_around(const Eigen::Vector3d& c) const {
   return b;
 }
 
+RadiusGrid::Gaps RadiusGrid::gaps_of(const Block& b, const Eigen::Vector3d& c) {
+  const auto axis = [](double v, int64_t lo, int64_t hi, double* out) {
+    for (int64_t i = lo; i <= hi; ++i) {
+      const double below = static_cast<double>(i) - v, above = v - static_cast<double>(i + 1);
+      const double gap = std::max(0.0, std::max(below, above) - 1e-9);
+      out[i - lo] = gap * gap;
+    }
+  };
+  Gaps g{};
+  axis(c.x(), b.x0, b.x1, g.x);
+  axis(c.y(), b.y0, b.y1, g.y);
+  axis(c.z(), b.z0, b.z1, g.z);
+  return g;
+}
+
 void RadiusGrid::nearest(const Eigen::Vector3d& q, size_t* index, double* squared_distance) const {
   if (fallback_ == nullptr) std::abort();  // programming error: unbounded query without a fallback
   fallback_->nearest(q, index, squared_distance);
@@ -109,7 +124,11 @@ bool RadiusGrid::nearest_k(const Eigen::Vector3d& q, size_t k, std::vector<std::
   // are kept as candidates (a sixth of the block's volume).
   const double reach2 = cell_ * cell_ * (1.0 - 1e-9);
   scratch->clear();
-  for_each_in(block_around(c), [&](const Entry& p) {
+  // Cells whose box lies a cell or more away hold no candidate.
+  const Block b = block_around(c);
+  const double one = 1.0;
+  const int64_t none[3] = {-1, -1, -1};
+  for_each_near(b, gaps_of(b, c), &one, none, [&](const Entry& p) {
     const double dx = q.x() - p.x, dy = q.y() - p.y, dz = q.z() - p.z;
     const double d2 = dx * dx + dy * dy + dz * dz;
     if (d2 < reach2) scratch->emplace_back(d2, p.index);
@@ -144,7 +163,13 @@ bool RadiusGrid::nearest_within(const Eigen::Vector3d& q, double max_squared_dis
   double best = max_squared_distance;
   uint32_t best_index = std::numeric_limits<uint32_t>::max();
   bool found = false;
-  for_each_in(block_around(c), [&](const Entry& p) {
+  // Cells whose box lies farther than the best so far cannot hold a nearer
+  // point or an equal one (their points are strictly farther), so they are
+  // skipped; the query's own cell comes first, where the best usually is.
+  const Block b = block_around(c);
+  const Gaps g = gaps_of(b, c);
+  double limit2 = best * inv_cell_ * inv_cell_;
+  const auto visit = [&](const Entry& p) {
     const double dx = q.x() - p.x, dy = q.y() - p.y, dz = q.z() - p.z;
     const double d2 = dx * dx + dy * dy + dz * dz;
     // Strictly within the bound, as the interface says; ties go to the
@@ -153,8 +178,15 @@ bool RadiusGrid::nearest_within(const Eigen::Vector3d& q, double max_squared_dis
       best = d2;
       best_index = p.index;
       found = true;
+      limit2 = best * inv_cell_ * inv_cell_;
     }
-  });
+  };
+  const auto own = [&](double v, int64_t n) { return std::clamp<int64_t>(static_cast<int64_t>(std::floor(v)), 0, n - 1); };
+  const int64_t ox = own(c.x(), nx_), oy = own(c.y(), ny_), oz = own(c.z(), nz_);
+  const Block mine{ox, ox, oy, oy, oz, oz};
+  const int64_t none[3] = {-1, -1, -1}, own_cell[3] = {ox, oy, oz};
+  for_each_near(mine, gaps_of(mine, c), &limit2, none, visit);
+  for_each_near(b, g, &limit2, own_cell, visit);
   if (!found) return false;
   *index = best_index;
   *squared_distance = best;

@@ -61,15 +61,31 @@ class RadiusGrid final : public NearestSearch {
     int64_t x0, x1, y0, y1, z0, z1;
   };
   Block block_around(const Eigen::Vector3d& c) const;
-  // Calls visit(entry) for every point in the block's cells.
+  // Squared distance, in cells, from grid coordinate c to the box of each
+  // of the block's cells along one axis (index 0: the block's first cell),
+  // shrunk by a hair so that rounding never makes it exceed the true
+  // distance of a point in that cell.
+  struct Gaps {
+    double x[3], y[3], z[3];
+  };
+  static Gaps gaps_of(const Block& b, const Eigen::Vector3d& c);
+  // Calls visit(entry) for every point in the block's cells, but the cell
+  // `skip` (grid coordinates; none when outside the block), whose box lies
+  // within sqrt(*limit2) cells of c (limit2 is re-read per cell: the
+  // visitor may lower it).
   template <typename Visit>
-  void for_each_in(const Block& b, Visit&& visit) const {
+  void for_each_near(const Block& b, const Gaps& g, const double* limit2, const int64_t (&skip)[3], Visit&& visit) const {
     for (int64_t x = b.x0; x <= b.x1; ++x) {
       for (int64_t y = b.y0; y <= b.y1; ++y) {
+        const double gxy = g.x[x - b.x0] + g.y[y - b.y0];
+        if (gxy > *limit2) continue;
         const size_t column = static_cast<size_t>((x * ny_ + y) * nz_);
-        const uint32_t first = start_[column + static_cast<size_t>(b.z0)];
-        const uint32_t end = start_[column + static_cast<size_t>(b.z1) + 1];
-        for (uint32_t m = first; m < end; ++m) visit(sorted_[m]);
+        for (int64_t z = b.z0; z <= b.z1; ++z) {
+          if (gxy + g.z[z - b.z0] > *limit2 || (x == skip[0] && y == skip[1] && z == skip[2])) continue;
+          const uint32_t first = start_[column + static_cast<size_t>(z)];
+          const uint32_t end = start_[column + static_cast<size_t>(z) + 1];
+          for (uint32_t m = first; m < end; ++m) visit(sorted_[m]);
+        }
       }
     }
   }

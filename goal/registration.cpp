@@ -294,8 +294,12 @@ Result<RegistrationResult> register_clouds(const std::vector<Eigen::Vector3d>& s
     for (size_t i = 0; i < n; ++i) v.push_back(i);
     return v;
   };
-  const std::vector<size_t> src_keep = one_sided ? all_of(source.size()) : dense_points(source, dfo);
-  const std::vector<size_t> tgt_keep = one_sided ? all_of(target.size()) : dense_points(target, dfo);
+  // The two clouds' filters are independent: one task each.
+  std::vector<size_t> src_keep, tgt_keep;
+  parallel_tasks(2, one_sided ? 1 : threads, [&](size_t k) {
+    if (k == 0) src_keep = one_sided ? all_of(source.size()) : dense_points(source, dfo);
+    if (k == 1) tgt_keep = one_sided ? all_of(target.size()) : dense_points(target, dfo);
+  });
   const std::vector<Eigen::Vector3d> src = gather(source, src_keep);
   const std::vector<Eigen::Vector3d> tgt = gather(target, tgt_keep);
   const std::vector<Rgb8> src_rgb = gather_colors(options.source_colors, src_keep);
@@ -324,10 +328,20 @@ Result<RegistrationResult> register_clouds(const std::vector<Eigen::Vector3d>& s
   // from several threads, and a normal is a pure function of its index, so
   // the results do not depend on the thread count (target_normals.h).
   std::unique_ptr<TargetNormals> target_normals_ptr;
+  // The refinements' sparser copy of a dense target, its tree and normals
+  // (symmetric search; null: they search the whole target).
+  std::vector<Eigen::Vector3d> tgt_sparse;
+  std::unique_ptr<KdTree> sparse_tree_ptr;
+  std::unique_ptr<TargetNormals> sparse_normals_ptr;
   const auto build_exact = [&] {
     tree_ptr = std::make_unique<KdTree>(tgt);
     scorer_ptr = std::make_unique<RadiusGrid>(tgt, d, tree_ptr.get());
     target_normals_ptr = std::make_unique<TargetNormals>(*tree_ptr, normal_k);
+    if (sym && options.sparse_refine_above > 0 && tgt.size() > options.sparse_refine_above) {
+      tgt_sparse = gather(tgt, stride_subsample(tgt.size(), (tgt.size() + 1) / 2));
+      sparse_tree_ptr = std::make_unique<KdTree>(tgt_sparse);
+      sparse_normals_ptr = std::make_unique<TargetNormals>(*sparse_tree_ptr, normal_k);
+    }
     if (sym && options.both_ways_polish) {
       src_tree_ptr = std::make_unique<KdTree>(src);
       src_search_ptr = std::make_unique<RadiusGrid>(src, d, src_tree_ptr.get());
@@ -484,23 +498,26 @@ Result<RegistrationResult> register_clouds(const std::vector<Eigen::Vector3d>& s
     }
   }
 
-  // The best few refine against the exact tree (still searching), then the
-  // winner is polished with the usual trimming; the distance cap keeps far
-  // clutter (and what the other cloud does not show) out of the final
-  // steps. The polish searches the scorer's grid, which answers every
-  // query with a point within the inlier distance (most of them, near a
-  // fit) and leaves the others to the tree: the same nearest points. (The
-  // refinements start farther off, where most queries miss the grid: the
-  // tree alone is as fast there.)
+  // The best few refine against the exact tree (still searching; on a
+  // dense target, every second point: sparse_refine_above), then the
+  // winner is polished with the usual trimming against the whole target;
+  // the distance cap keeps far clutter (and what the other cloud does not
+  // show) out of the final steps. The polish searches the scorer's grid,
+  // which answers every query with a point within the inlier distance
+  // (most of them, near a fit) and leaves the others to the tree: the same
+  // nearest points. (The refinements start farther off, where most queries
+  // miss the grid: the tree alone is as fast there.)
   const size_t refine_n = std::min(cands.size(), std::max<size_t>(1, sym ? cands.size() : options.refine_hypotheses));
   IcpOptions refine = search;
   refine.max_iterations = options.refine_iterations;
   refine.search_bound = 10.0 * d;
   TargetNormals& target_normals = *target_normals_ptr;
+  const KdTree& refine_tree = sparse_tree_ptr ? *sparse_tree_ptr : *tree_ptr;
+  TargetNormals& refine_normals = sparse_normals_ptr ? *sparse_normals_ptr : target_normals;
   parallel_tasks(refine_n, threads, [&](size_t k) {
     IcpOptions mine = refine;
-    if (options.point_to_plane) mine.normals = &target_normals;
-    const IcpResult r = trimmed_icp(src, &mid, *tree_ptr, cands[k].t, mine);
+    if (options.point_to_plane) mine.normals = &refine_normals;
+    const IcpResult r = trimmed_icp(src, &mid, refine_tree, cands[k].t, mine);
     cands[k].t = r.transform;
     cands[k].m = two_sided(mid, cands[k].t);
   });

@@ -51,6 +51,16 @@ struct RegistrationOptions {
   size_t screen_keep = 96;         // kept after the quick first look
   size_t keep_hypotheses = 8;      // continued after screening
   size_t refine_hypotheses = 2;    // one-sided search: refined against the exact tree (the symmetric search refines every survivor)
+  // Symmetric search: the exact refinements of the survivors and probes
+  // of a target of more than this many points (after the clutter filter)
+  // search every second of its points, with normals of their own (0 =
+  // always the whole target); the polishes and every score use the whole
+  // target. A point-to-plane step needs the surface, not every sample of
+  // it: on a dense target (50k points) the refinements otherwise spend
+  // most of the registration on tree searches and normals of neighbouring
+  // points. Halving is what issue 10's matrix checked (docs/goal.md, fifth
+  // round): thinning to a quarter gave confident-and-wrong estimates.
+  size_t sparse_refine_above = 16000;
   double min_fraction = 0.25;      // fractional-ICP lower bound
   // Fractional-ICP exponents: a high one while searching (keeps nearly all
   // pairs, which widens the basin of convergence: trimming lets partial

@@ -4,6 +4,7 @@
 // points within a leaf against a bound read once per leaf).
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <thread>
 #include <limits>
@@ -136,6 +137,62 @@ TEST(RadiusGrid, AgreesWithBruteForceWithinItsRadius) {
   ASSERT_TRUE(g2.nearest_within(Eigen::Vector3d(0.001, 0.0, 0.0), r * r, &gi, &gd2));
   EXPECT_EQ(gi, 1u);
   EXPECT_FALSE(g2.nearest_within(Eigen::Vector3d(0.01, 0.0, 0.0), r * r, &gi, &gd2));
+}
+
+TEST(RadiusGrid, PrunedCellsLoseNoTieOnALattice) {
+  // The searches skip cells whose box lies farther than the best so far.
+  // On a lattice whose planes are the cell boundaries, a query half a step
+  // from a boundary has two nearest points at exactly that distance, one in
+  // its own cell and one on the boundary of the next, and the next cell's
+  // has the lower index (the lattice is listed from high x down): a
+  // skipped cell that could hold an equal point would lose that tie. Steps
+  // of 2^-9 m keep every distance exact; every point is there twice.
+  const double s = 1.0 / 512.0;
+  std::vector<Eigen::Vector3d> pts;
+  for (int x = 11; x >= 0; --x) {
+    for (int y = 11; y >= 0; --y) {
+      for (int z = 11; z >= 0; --z) pts.emplace_back(s * x, s * y, s * z);
+    }
+  }
+  const size_t n = pts.size();
+  for (size_t i = 0; i < n; ++i) pts.push_back(pts[i]);
+  const RadiusGrid grid(pts, 2.0 * s);  // cells 2 lattice steps wide, from the lattice's corner
+  SplitMix64 rng(41);
+  std::vector<std::pair<double, uint32_t>> scratch;
+  std::vector<size_t> knn;
+  int ties = 0;
+  for (int k = 0; k < 4000; ++k) {
+    // Lattice points moved by half a step along some axes (ties across a
+    // cell boundary), and random points, also just outside the lattice.
+    Eigen::Vector3d q;
+    for (int a = 0; a < 3; ++a) q[a] = std::floor(12.0 * rng.uniform()) + (rng.uniform() < 0.5 ? 0.5 : 0.0);
+    if (k % 4 == 3) q = Eigen::Vector3d(13.0 * rng.uniform() - 0.5, 13.0 * rng.uniform() - 0.5, 13.0 * rng.uniform() - 0.5);
+    q *= s;
+    size_t bi = 0;
+    const double bd2 = brute_nearest(pts, q, &bi);
+    int equal = 0;
+    for (const Eigen::Vector3d& p : pts) equal += (p - q).squaredNorm() == bd2;
+    ties += equal > 2;
+    for (const double bound : {2.0 * s, 0.9 * s, 0.5 * s}) {
+      size_t gi = 0;
+      double gd2 = 0.0;
+      const bool hit = grid.nearest_within(q, bound * bound, &gi, &gd2);
+      ASSERT_EQ(hit, bd2 < bound * bound) << "query " << k << " bound " << bound;
+      if (hit) {
+        ASSERT_EQ(gd2, bd2) << "query " << k;
+        ASSERT_EQ(gi, bi) << "query " << k;
+      }
+    }
+    // k nearest: the same neighbours in the same order as a full sort.
+    std::vector<std::pair<double, size_t>> all;
+    for (size_t i = 0; i < pts.size(); ++i) all.emplace_back((pts[i] - q).squaredNorm(), i);
+    std::sort(all.begin(), all.end());
+    if (grid.nearest_k(q, 8, &scratch, &knn)) {
+      ASSERT_EQ(knn.size(), 8u);
+      for (size_t j = 0; j < 8; ++j) ASSERT_EQ(knn[j], all[j].second) << "query " << k << " neighbour " << j;
+    }
+  }
+  EXPECT_GT(ties, 1000);
 }
 
 TEST(RadiusGrid, BoundsBeyondItsRadiusAreStillTheNearest) {

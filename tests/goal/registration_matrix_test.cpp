@@ -85,6 +85,13 @@ TEST(RegistrationMatrix, BothDirectionsEveryFactorConfidentOnlyWhenRight) {
   if (const char* e = std::getenv("I2A_MATRIX_SEED_BASE")) seed_base = std::strtoull(e, nullptr, 10);
   int only_factor = -1;
   if (const char* e = std::getenv("I2A_MATRIX_FACTOR")) only_factor = std::atoi(e);
+  // I2A_MATRIX_SPARSE_REFINE_ABOVE lowers the size above which the
+  // refinements search every second target point below the matrix's cloud
+  // sizes (about 8-10k points a side; the default leaves them whole), so
+  // that the halving a dense target gets is checked on these cases
+  // (docs/goal.md, fifth round).
+  size_t sparse_refine_above = RegistrationOptions{}.sparse_refine_above;
+  if (const char* e = std::getenv("I2A_MATRIX_SPARSE_REFINE_ABOVE")) sparse_refine_above = std::strtoull(e, nullptr, 10);
   std::map<std::string, Cell> by_cloud;
   std::vector<Cell> cells(factors.size() * 2);
   std::map<std::string, int> reasons;
@@ -104,6 +111,7 @@ TEST(RegistrationMatrix, BothDirectionsEveryFactorConfidentOnlyWhenRight) {
           RegistrationOptions opt;
           opt.inlier_distance = std::max(0.004, rc.size / 100.0);
           opt.threads = 2;
+          opt.sparse_refine_above = sparse_refine_above;
           Result<RegistrationResult> r = register_clouds(*d.source, *d.target, opt);
           double ea = 180.0, et = 1.0;
           bool confident = false;
