@@ -35,26 +35,31 @@ uint16_t bf16_from_f32(float v) {
 
 float f32_from_bf16(uint16_t v) { return float_of(static_cast<uint32_t>(v) << 16); }
 
-void pack_b_bf16_from_rows(const float* src, int64_t ld, int64_t N, int64_t K, int64_t nr, uint16_t* dst) {
+namespace {
+
+// Element (k, n) of B at src[n * n_stride + k * k_stride]: one loop for both
+// source layouts.
+void pack_b_bf16_strided(const float* src, int64_t n_stride, int64_t k_stride, int64_t N, int64_t K, int64_t nr,
+                         uint16_t* dst) {
   const int64_t kp = (K + 1) / 2 * 2;
   for (int64_t n0 = 0; n0 < N; n0 += nr) {
     const int64_t nv = std::min(nr, N - n0);
     uint16_t* panel = dst + n0 * kp;
     for (int64_t k = 0; k < kp; ++k)
       for (int64_t j = 0; j < nr; ++j)
-        panel[((k / 2) * nr + j) * 2 + (k & 1)] = k < K && j < nv ? bf16_from_f32(src[(n0 + j) * ld + k]) : 0;
+        panel[((k / 2) * nr + j) * 2 + (k & 1)] =
+            k < K && j < nv ? bf16_from_f32(src[(n0 + j) * n_stride + k * k_stride]) : 0;
   }
 }
 
+}  // namespace
+
+void pack_b_bf16_from_rows(const float* src, int64_t ld, int64_t N, int64_t K, int64_t nr, uint16_t* dst) {
+  pack_b_bf16_strided(src, ld, 1, N, K, nr, dst);
+}
+
 void pack_b_bf16_from_cols(const float* src, int64_t ld, int64_t K, int64_t N, int64_t nr, uint16_t* dst) {
-  const int64_t kp = (K + 1) / 2 * 2;
-  for (int64_t n0 = 0; n0 < N; n0 += nr) {
-    const int64_t nv = std::min(nr, N - n0);
-    uint16_t* panel = dst + n0 * kp;
-    for (int64_t k = 0; k < kp; ++k)
-      for (int64_t j = 0; j < nr; ++j)
-        panel[((k / 2) * nr + j) * 2 + (k & 1)] = k < K && j < nv ? bf16_from_f32(src[k * ld + n0 + j]) : 0;
-  }
+  pack_b_bf16_strided(src, 1, ld, N, K, nr, dst);
 }
 
 // One output element at a time, straight from the contract.
