@@ -1,4 +1,4 @@
-// bench_gemm_kernels [--reps N] [--only gemm|conv] [--filter TEXT]: every
+// bench_gemm_kernels [--reps N] [--only gemm|conv] [--filter TEXT] [--isa NAME]: every
 // packed GEMM variant this CPU runs at the policy's shapes, the backbone's
 // convolutions through every implicit-GEMM variant, and the convolutions'
 // column-panel packers alone, as GFLOP/s and as a share of the one-core FMA
@@ -91,11 +91,15 @@ int main(int argc, char** argv) {
   int reps = 30;
   std::string only;    // "gemm", "conv" or all
   std::string filter;  // run only the shapes whose name contains this
+  std::string only_isa;
   for (int i = 1; i + 1 < argc; ++i) {
     if (std::strcmp(argv[i], "--reps") == 0) reps = std::max(3, std::atoi(argv[i + 1]));
     if (std::strcmp(argv[i], "--only") == 0) only = argv[i + 1];
     if (std::strcmp(argv[i], "--filter") == 0) filter = argv[i + 1];
+    if (std::strcmp(argv[i], "--isa") == 0) only_isa = argv[i + 1];
   }
+  // --isa NAME: only that ISA's variants (the peak of every ISA is still measured).
+  const auto wanted = [&](Isa isa) { return isa_supported(isa) && (only_isa.empty() || only_isa == isa_name(isa)); };
   const Shape shapes[] = {{"FFN / out proj, 411 tokens", 411, 120, 120},
                           {"self-attn q|k|v, 411 tokens", 411, 360, 120},
                           {"context K/V, 2048 tokens", 2048, 240, 120},
@@ -147,7 +151,7 @@ int main(int argc, char** argv) {
                   st.median, st.p99, st.worst, st.cpu_median, flop / st.cpu_median * 1e-3);
     }
 #define I2A_BENCH(family, fn, isa, mr, nr)                                                                       \
-  if (isa_supported(isa)) {                                                                                      \
+  if (wanted(isa)) {                                                                                      \
     std::vector<float> packed(static_cast<size_t>(packed_b_floats(s.K, s.N, nr)));                               \
     pack_b_from_rows(w.data(), s.K, s.N, s.K, nr, packed.data());                                                \
     PackedGemmArgs g;                                                                                            \
@@ -178,10 +182,10 @@ int main(int argc, char** argv) {
                 isa_name(isa));                                                                                  \
   }
 #define I2A_BENCH(family, fn, isa, mr, nr) \
-  I2A_BENCH_BF16(fn, nr, isa == Isa::kScalar || (isa_supported(isa) && cpu_has_avx512_bf16()), isa)
+  I2A_BENCH_BF16(fn, nr, only_isa.empty() && (isa == Isa::kScalar || (isa_supported(isa) && cpu_has_avx512_bf16())), isa)
     I2A_PACKED_GEMM_BF16_KERNELS(I2A_BENCH)
 #undef I2A_BENCH
-#define I2A_BENCH(family, fn, isa, mr, nr) I2A_BENCH_BF16(fn, nr, cpu_has_amx_bf16() && amx_bf16_permitted(), isa)
+#define I2A_BENCH(family, fn, isa, mr, nr) I2A_BENCH_BF16(fn, nr, only_isa.empty() && cpu_has_amx_bf16() && amx_bf16_permitted(), isa)
     I2A_PACKED_GEMM_BF16_AMX_KERNELS(I2A_BENCH)
 #undef I2A_BENCH
 #undef I2A_BENCH_BF16
@@ -217,7 +221,7 @@ int main(int argc, char** argv) {
     std::printf("%s: Cout=%lld P=%lld K=%lld (%.1f MFLOP)\n", cs.what, static_cast<long long>(cs.cout),
                 static_cast<long long>(P), static_cast<long long>(K), flop * 1e-6);
 #define I2A_BENCH(family, fn, isa, mr, nr)                                                                      \
-  if (isa_supported(isa) && isa != Isa::kScalar) {                                                              \
+  if (wanted(isa) && isa != Isa::kScalar) {                                                              \
     std::vector<float> scratch(static_cast<size_t>(conv_panel_floats(nr)));                       \
     ConvGemmArgs g;                                                                                             \
     g.w = w.data(), g.bias = bias.data(), g.cout = cs.cout, g.geo = geo, g.x = x.data(), g.y = y.data();        \
@@ -234,7 +238,7 @@ int main(int argc, char** argv) {
     // the conv kernels above pack them (NR 32), in the same run.
     std::vector<float> panel(static_cast<size_t>(conv_panel_floats(32)));
 #define I2A_BENCH(family, fn, isa)                                                                              \
-  if (isa_supported(isa)) {                                                                                     \
+  if (wanted(isa)) {                                                                                     \
     ConvGemmArgs g;                                                                                             \
     g.geo = geo, g.x = x.data();                                                                                \
     const Stats st = time_us(                                                                                   \

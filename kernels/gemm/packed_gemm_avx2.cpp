@@ -17,10 +17,12 @@ template <int MRmax, int NV>
 struct Avx2Micro {
   static constexpr int kMR = MRmax;
   static constexpr int kNR = 8 * NV;
-  // kPackedA: A is a packed tile, element (i, k) at a[k * kMR + i].
-  template <int R, bool kPackedA>
+  static constexpr bool kMasksColumns = false;
+  // L: where A's elements are (packed_gemm_driver.inc, a_at).
+  template <int R, ALayout L>
   static void tile(int64_t kc, const float* a, int64_t lda, const float* bp, float* c, int64_t ldc,
-                   const float* start, const float* start_m, bool first, bool relu) {
+                   const float* start, const float* start_m, bool first, bool relu, int64_t nv) {
+    (void)nv;  // always kNR: partial panels go through the driver's local tile
     __m256 acc[R][NV];
     for (int i = 0; i < R; ++i)
       for (int j = 0; j < NV; ++j) acc[i][j] = _mm256_setzero_ps();
@@ -28,7 +30,7 @@ struct Avx2Micro {
       __m256 b[NV];
       for (int j = 0; j < NV; ++j) b[j] = _mm256_loadu_ps(bp + k * kNR + 8 * j);
       for (int i = 0; i < R; ++i) {
-        const __m256 av = _mm256_broadcast_ss(kPackedA ? a + k * kMR + i : a + i * lda + k);
+        const __m256 av = _mm256_broadcast_ss(a_at<L, kMR>(a, lda, i, k));
         for (int j = 0; j < NV; ++j) acc[i][j] = _mm256_fmadd_ps(av, b[j], acc[i][j]);
       }
     }
@@ -68,11 +70,11 @@ void pack_conv_panel_avx2(const ConvGemmArgs& g, int64_t k0, int64_t kc, int64_t
 }
 
 void gemm_f32_fma_k256_packed_6x16_avx2(const PackedGemmArgs& args, const GemmRange& range) {
-  packed_gemm_driver<Avx2Micro<6, 2>>(args, range);
+  packed_gemm_driver<Avx2Micro<6, 2>, ALayout::kKMajor>(args, range);
 }
 
 void gemm_f32_fma_k256_packed_12x8_avx2(const PackedGemmArgs& args, const GemmRange& range) {
-  packed_gemm_driver<Avx2Micro<12, 1>>(args, range);
+  packed_gemm_driver<Avx2Micro<12, 1>, ALayout::kKMajor>(args, range);
 }
 
 void conv2d_f32_fma_k256_implicit_6x16_avx2(const ConvGemmArgs& args, const ConvRange& range, float* panel) {

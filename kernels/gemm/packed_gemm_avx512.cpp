@@ -9,6 +9,8 @@
 // so the bits are identical.
 #include <immintrin.h>
 
+#include <algorithm>
+
 #include "kernels/conv2d/conv_gemm.h"
 #include "kernels/gemm/packed_gemm.h"
 #include "kernels/gemm/packed_gemm_driver.inc"
@@ -21,10 +23,19 @@ template <int MRmax, int NV>
 struct Avx512Micro {
   static constexpr int kMR = MRmax;
   static constexpr int kNR = 16 * NV;
-  // kPackedA: A is a packed tile, element (i, k) at a[k * kMR + i].
-  template <int R, bool kPackedA>
+  static constexpr bool kMasksColumns = true;  // C's partial panels by lane masks
+  static void copy_row(const float* src, int64_t n, float* dst) {
+    int64_t k = 0;
+    for (; k + 16 <= n; k += 16) _mm512_store_ps(dst + k, _mm512_loadu_ps(src + k));
+    if (k < n) {
+      const __mmask16 m = static_cast<__mmask16>((1u << (n - k)) - 1u);
+      _mm512_mask_storeu_ps(dst + k, m, _mm512_maskz_loadu_ps(m, src + k));
+    }
+  }
+  // L: where A's elements are (packed_gemm_driver.inc, a_at).
+  template <int R, ALayout L>
   static void tile(int64_t kc, const float* a, int64_t lda, const float* bp, float* c, int64_t ldc,
-                   const float* start, const float* start_m, bool first, bool relu) {
+                   const float* start, const float* start_m, bool first, bool relu, int64_t nv) {
     __m512 acc[R][NV];
     for (int i = 0; i < R; ++i)
       for (int j = 0; j < NV; ++j) acc[i][j] = _mm512_setzero_ps();
@@ -32,20 +43,28 @@ struct Avx512Micro {
       __m512 b[NV];
       for (int j = 0; j < NV; ++j) b[j] = _mm512_loadu_ps(bp + k * kNR + 16 * j);
       for (int i = 0; i < R; ++i) {
-        const __m512 av = _mm512_set1_ps(kPackedA ? a[k * kMR + i] : a[i * lda + k]);
+        const __m512 av = _mm512_set1_ps(*a_at<L, kMR>(a, lda, i, k));
         for (int j = 0; j < NV; ++j) acc[i][j] = _mm512_fmadd_ps(av, b[j], acc[i][j]);
       }
     }
     const __m512 zero = _mm512_setzero_ps();
+    // Lanes of C inside the range (a partial panel: nv < kNR); masked-off
+    // lanes are never accessed.
+    __mmask16 lanes[NV];
+    for (int j = 0; j < NV; ++j) {
+      const int64_t n = std::clamp<int64_t>(nv - 16 * j, 0, 16);
+      lanes[j] = static_cast<__mmask16>((1u << n) - 1u);
+    }
     __m512 s[NV];
     for (int j = 0; j < NV; ++j) s[j] = start != nullptr ? _mm512_loadu_ps(start + 16 * j) : zero;
     for (int i = 0; i < R; ++i) {
       float* out = c + i * ldc;
       for (int j = 0; j < NV; ++j) {
-        const __m512 base = first ? (start_m != nullptr ? _mm512_set1_ps(start_m[i]) : s[j]) : _mm512_loadu_ps(out + 16 * j);
+        const __m512 base = first ? (start_m != nullptr ? _mm512_set1_ps(start_m[i]) : s[j])
+                                  : _mm512_maskz_loadu_ps(lanes[j], out + 16 * j);
         __m512 v = _mm512_add_ps(base, acc[i][j]);
         if (relu) v = _mm512_mask_blend_ps(_mm512_cmp_ps_mask(v, zero, _CMP_LT_OQ), v, zero);
-        _mm512_storeu_ps(out + 16 * j, v);
+        _mm512_mask_storeu_ps(out + 16 * j, lanes[j], v);
       }
     }
   }
@@ -72,11 +91,11 @@ void pack_conv_panel_avx512(const ConvGemmArgs& g, int64_t k0, int64_t kc, int64
 }
 
 void gemm_f32_fma_k256_packed_12x32_avx512(const PackedGemmArgs& args, const GemmRange& range) {
-  packed_gemm_driver<Avx512Micro<12, 2>, 0>(args, range);
+  packed_gemm_driver<Avx512Micro<12, 2>, ALayout::kRows>(args, range);
 }
 
 void gemm_f32_fma_k256_packed_16x16_avx512(const PackedGemmArgs& args, const GemmRange& range) {
-  packed_gemm_driver<Avx512Micro<16, 1>, 3>(args, range);
+  packed_gemm_driver<Avx512Micro<16, 1>, ALayout::kKMajor, ALayout::kInPlace, 3>(args, range);
 }
 
 void conv2d_f32_fma_k256_implicit_12x32_avx512(const ConvGemmArgs& args, const ConvRange& range, float* panel) {

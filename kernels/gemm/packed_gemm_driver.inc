@@ -9,13 +9,17 @@
 // bias or 0), later ones C + acc, the last applies ReLU. Partial panels go
 // through a local NR-wide tile; partial row tiles use a smaller MR.
 //
-// A micro-kernel class provides kMR, kNR and
-//   template <int R> static void tile(int64_t kc, const float* a, int64_t lda,
+// A micro-kernel class provides kMR, kNR, for ALayout::kRows
+//   static void copy_row(const float* src, int64_t n, float* dst);
+// and
+//   template <int R, ALayout L> static void tile(int64_t kc, const float* a, int64_t lda,
 //       const float* bp, float* c, int64_t ldc, const float* start,
-//       const float* start_m, bool first, bool relu);
+//       const float* start_m, bool first, bool relu, int64_t nv);
 // computing R rows x kNR columns over kc k steps (bp: kc x kNR, row stride
-// kNR); the first block starts from start_m[i] (per row) if given, else
-// start[j] (per column) if given, else 0; relu only on the last block.
+// kNR; A element (i, k) at a_at<L, kMR>(a, lda, i, k)); the first block starts from start_m[i] (per row) if given, else
+// start[j] (per column) if given, else 0; relu only on the last block;
+// kMasksColumns: the micro-kernel reads and writes only C's first nv <= kNR
+// columns (otherwise it is called with nv = kNR on a local tile).
 //
 // conv_gemm_driver runs the same loop nest for the implicit-GEMM
 // convolution (conv_gemm.h), packing each column panel from the image.
@@ -27,64 +31,67 @@ namespace {
 
 constexpr int64_t kKBlock = 256;
 
-template <class Micro, bool kPackedA, int... I>
+// Where a micro-kernel finds A's element (i, k) of the current row tile and
+// k block:
+//   kInPlace: A itself, rows lda apart (a runtime stride: the micro-kernel
+//             needs one address register per row, which spills on x86-64);
+//   kKMajor:  a packed tile, (i, k) at a[k * MR + i] (a transposing copy);
+//   kRows:    the rows copied to a local buffer kARowsLd floats apart, a
+//             compile-time stride, so every broadcast is one base register
+//             plus a constant offset (a straight vector copy, no transpose).
+enum class ALayout { kInPlace, kKMajor, kRows };
+// 256 + 16 floats: consecutive rows do not all fall into one L1 set.
+constexpr int64_t kARowsLd = kKBlock + 16;
+
+template <ALayout L, int MR>
+inline const float* a_at(const float* a, int64_t lda, int i, int64_t k) {
+  if constexpr (L == ALayout::kKMajor) return a + k * MR + i;
+  if constexpr (L == ALayout::kRows) return a + i * kARowsLd + k;
+  return a + i * lda + k;
+}
+
+template <class Micro, ALayout L, int... I>
 inline void tile_rows(int rows, std::integer_sequence<int, I...>, int64_t kc, const float* a, int64_t lda,
                       const float* bp, float* c, int64_t ldc, const float* start, const float* start_m, bool first,
-                      bool relu) {
+                      bool relu, int64_t nv) {
   (void)((rows == I + 1
-              ? (Micro::template tile<I + 1, kPackedA>(kc, a, lda, bp, c, ldc, start, start_m, first, relu), true)
+              ? (Micro::template tile<I + 1, L>(kc, a, lda, bp, c, ldc, start, start_m, first, relu, nv), true)
               : false) ||
          ...);
 }
 
-// One row tile over a packed kc x NR panel; nv < NR columns go through a
-// local tile so that nothing outside C's range is read or written.
-template <class Micro, bool kPackedA>
+// One row tile over a packed kc x NR panel; nv < NR columns are stored by
+// the micro-kernel under a lane mask where it can (kMasksColumns), else go
+// through a local tile, so that nothing outside C's range is read or
+// written.
+template <class Micro, ALayout L>
 inline void run_tile(int rows, int64_t nv, int64_t kc, const float* a, int64_t lda, const float* bp, float* c,
                      int64_t ldc, const float* start, const float* start_m, bool first, bool relu) {
   constexpr int MR = Micro::kMR;
   constexpr int NR = Micro::kNR;
-  if (nv == NR) {
-    tile_rows<Micro, kPackedA>(rows, std::make_integer_sequence<int, MR>{}, kc, a, lda, bp, c, ldc, start, start_m,
-                               first, relu);
+  if (nv == NR || Micro::kMasksColumns) {
+    tile_rows<Micro, L>(rows, std::make_integer_sequence<int, MR>{}, kc, a, lda, bp, c, ldc, start, start_m, first,
+                        relu, nv);
     return;
   }
   alignas(64) float c_tmp[MR * NR];
   const size_t bytes = static_cast<size_t>(nv) * sizeof(float);
   if (!first)
     for (int i = 0; i < rows; ++i) std::memcpy(c_tmp + i * NR, c + i * ldc, bytes);
-  tile_rows<Micro, kPackedA>(rows, std::make_integer_sequence<int, MR>{}, kc, a, lda, bp, c_tmp, NR, start, start_m,
-                             first, relu);
+  tile_rows<Micro, L>(rows, std::make_integer_sequence<int, MR>{}, kc, a, lda, bp, c_tmp, NR, start, start_m,
+                      first, relu, NR);
   for (int i = 0; i < rows; ++i) std::memcpy(c + i * ldc, c_tmp + i * NR, bytes);
 }
 
-// kPackAMinPanels: A's row tile is packed k-major when the range has at
-// least that many column panels to amortise the copy over (0: never, the
-// micro-kernel broadcasts from A's rows in place). Measured with
-// bench_gemm_kernels (CPU time, docs/kernels.md): the AVX-512 12 x 32 tile is
-// faster from A in place at every model shape; the 16 x 16 tile spills its
-// 16 row pointers, so packing pays from a few panels on, but on one panel
-// (attention values, N = 15) the copy costs as much as the FMAs.
-template <class Micro, int kPackAMinPanels = 1>
-void packed_gemm_driver(const i2a::kernels::PackedGemmArgs& g, const i2a::kernels::GemmRange& r) {
+// k block -> row tile (A copied once per tile and block for kKMajor /
+// kRows) -> column panel.
+template <class Micro, ALayout L>
+void packed_gemm_loops(const i2a::kernels::PackedGemmArgs& g, const i2a::kernels::GemmRange& r, int64_t m_end,
+                       int64_t n_end) {
   constexpr int MR = Micro::kMR;
   constexpr int NR = Micro::kNR;
-  const int64_t m_end = std::min(r.m_end, g.M);
-  const int64_t n_end = std::min(r.n_end, g.N);
-  if (g.K == 0) {  // c = bias (or 0), then ReLU
-    for (int64_t m = r.m_begin; m < m_end; ++m)
-      for (int64_t n = r.n_begin; n < n_end; ++n) {
-        const float v = g.bias_n != nullptr ? g.bias_n[n] : 0.0f;
-        g.c[m * g.ldc + n] = (g.relu && v < 0.0f) ? 0.0f : v;
-      }
-    return;
-  }
-  // k block -> row tile (A packed once: element (i, k) at a_tile[k * MR + i],
-  // so the micro-kernel broadcasts from one pointer) -> column panel.
   alignas(64) float start_tmp[NR];
-  alignas(64) float a_tile[MR * kKBlock];
-  const int64_t panels = (n_end - r.n_begin + NR - 1) / NR;
-  const bool pack_a = kPackAMinPanels > 0 && panels >= kPackAMinPanels;
+  alignas(64) float a_tile[L == ALayout::kInPlace ? 1 : MR * kARowsLd];
   for (int64_t k0 = 0; k0 < g.K; k0 += kKBlock) {
     const int64_t kc = std::min(kKBlock, g.K - k0);
     const bool first = k0 == 0;
@@ -92,9 +99,16 @@ void packed_gemm_driver(const i2a::kernels::PackedGemmArgs& g, const i2a::kernel
     for (int64_t m0 = r.m_begin; m0 < m_end; m0 += MR) {
       const int rows = static_cast<int>(std::min<int64_t>(MR, m_end - m0));
       const float* a = g.a + m0 * g.lda + k0;
-      if (pack_a)
+      if constexpr (L == ALayout::kKMajor) {
         for (int i = 0; i < rows; ++i)
           for (int64_t k = 0; k < kc; ++k) a_tile[k * MR + i] = a[i * g.lda + k];
+        a = a_tile;
+      } else if constexpr (L == ALayout::kRows) {
+        // The ISA's vector copy: GCC turns a plain loop into `rep movsq`,
+        // whose start-up cost per row was ~8 % of a 12 x 32 x 256 tile.
+        for (int i = 0; i < rows; ++i) Micro::copy_row(a + i * g.lda, kc, a_tile + i * kARowsLd);
+        a = a_tile;
+      }
       for (int64_t n0 = r.n_begin; n0 < n_end; n0 += NR) {
         const int64_t nv = std::min<int64_t>(NR, n_end - n0);
         const float* start = nullptr;
@@ -106,15 +120,38 @@ void packed_gemm_driver(const i2a::kernels::PackedGemmArgs& g, const i2a::kernel
             start = start_tmp;
           }
         }
-        if (pack_a)
-          run_tile<Micro, true>(rows, nv, kc, a_tile, MR, g.bp + n0 * g.K + k0 * NR, g.c + m0 * g.ldc + n0, g.ldc,
-                                start, nullptr, first, relu);
-        else
-          run_tile<Micro, false>(rows, nv, kc, a, g.lda, g.bp + n0 * g.K + k0 * NR, g.c + m0 * g.ldc + n0, g.ldc,
-                                 start, nullptr, first, relu);
+        run_tile<Micro, L>(rows, nv, kc, a, g.lda, g.bp + n0 * g.K + k0 * NR, g.c + m0 * g.ldc + n0, g.ldc, start,
+                           nullptr, first, relu);
       }
     }
   }
+}
+
+// A's layout per call: kWide when the range has at least kMinPanelsForWide
+// column panels to amortise the copy over, else kNarrow. Measured with
+// bench_gemm_kernels (CPU time, docs/kernels.md): the AVX-512 12 x 32 tile
+// is fastest from a row copy (kRows) at every model shape (in place it
+// spilled its 12 row offsets); the 16 x 16 tile packs k-major from a few
+// panels on, but on one panel (attention values, N = 15) the transposing
+// copy costs as much as the FMAs, so it reads A in place there.
+template <class Micro, ALayout kWide, ALayout kNarrow = kWide, int kMinPanelsForWide = 0>
+void packed_gemm_driver(const i2a::kernels::PackedGemmArgs& g, const i2a::kernels::GemmRange& r) {
+  constexpr int NR = Micro::kNR;
+  const int64_t m_end = std::min(r.m_end, g.M);
+  const int64_t n_end = std::min(r.n_end, g.N);
+  if (g.K == 0) {  // c = bias (or 0), then ReLU
+    for (int64_t m = r.m_begin; m < m_end; ++m)
+      for (int64_t n = r.n_begin; n < n_end; ++n) {
+        const float v = g.bias_n != nullptr ? g.bias_n[n] : 0.0f;
+        g.c[m * g.ldc + n] = (g.relu && v < 0.0f) ? 0.0f : v;
+      }
+    return;
+  }
+  const int64_t panels = (n_end - r.n_begin + NR - 1) / NR;
+  if (panels >= kMinPanelsForWide)
+    packed_gemm_loops<Micro, kWide>(g, r, m_end, n_end);
+  else
+    packed_gemm_loops<Micro, kNarrow>(g, r, m_end, n_end);
 }
 
 // Pack: the column-panel packer (pack_conv_panel's signature and floats;
@@ -138,7 +175,7 @@ void conv_gemm_driver(const i2a::kernels::ConvGemmArgs& g, const i2a::kernels::C
         const int rows = static_cast<int>(std::min<int64_t>(MR, m_end - m0));
         const float* start_m = g.bias != nullptr ? g.bias + m0 : nullptr;
         // Without a bias the rows start from 0 (start = start_m = nullptr).
-        run_tile<Micro, false>(rows, nv, kc, g.w + m0 * K + k0, K, panel, g.y + m0 * P + p0, P, nullptr, start_m,
+        run_tile<Micro, ALayout::kInPlace>(rows, nv, kc, g.w + m0 * K + k0, K, panel, g.y + m0 * P + p0, P, nullptr, start_m,
                                first, relu);
       }
     }

@@ -17,10 +17,12 @@ template <int MRmax, int NV>
 struct NeonMicro {
   static constexpr int kMR = MRmax;
   static constexpr int kNR = 4 * NV;
-  // kPackedA: A is a packed tile, element (i, k) at a[k * kMR + i].
-  template <int R, bool kPackedA>
+  static constexpr bool kMasksColumns = false;
+  // L: where A's elements are (packed_gemm_driver.inc, a_at).
+  template <int R, ALayout L>
   static void tile(int64_t kc, const float* a, int64_t lda, const float* bp, float* c, int64_t ldc,
-                   const float* start, const float* start_m, bool first, bool relu) {
+                   const float* start, const float* start_m, bool first, bool relu, int64_t nv) {
+    (void)nv;  // always kNR: partial panels go through the driver's local tile
     float32x4_t acc[R][NV];
     for (int i = 0; i < R; ++i)
       for (int j = 0; j < NV; ++j) acc[i][j] = vdupq_n_f32(0.0f);
@@ -28,7 +30,7 @@ struct NeonMicro {
       float32x4_t b[NV];
       for (int j = 0; j < NV; ++j) b[j] = vld1q_f32(bp + k * kNR + 4 * j);
       for (int i = 0; i < R; ++i) {
-        const float32x4_t av = vld1q_dup_f32(kPackedA ? a + k * kMR + i : a + i * lda + k);
+        const float32x4_t av = vld1q_dup_f32(a_at<L, kMR>(a, lda, i, k));
         for (int j = 0; j < NV; ++j) acc[i][j] = vfmaq_f32(acc[i][j], av, b[j]);
       }
     }
@@ -51,11 +53,11 @@ struct NeonMicro {
 }  // namespace
 
 void gemm_f32_fma_k256_packed_6x16_neon(const PackedGemmArgs& args, const GemmRange& range) {
-  packed_gemm_driver<NeonMicro<6, 4>>(args, range);
+  packed_gemm_driver<NeonMicro<6, 4>, ALayout::kKMajor>(args, range);
 }
 
 void gemm_f32_fma_k256_packed_12x8_neon(const PackedGemmArgs& args, const GemmRange& range) {
-  packed_gemm_driver<NeonMicro<12, 2>>(args, range);
+  packed_gemm_driver<NeonMicro<12, 2>, ALayout::kKMajor>(args, range);
 }
 
 void conv2d_f32_fma_k256_implicit_6x16_neon(const ConvGemmArgs& args, const ConvRange& range, float* panel) {

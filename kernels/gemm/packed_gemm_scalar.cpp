@@ -14,15 +14,17 @@ template <int MRmax, int NR>
 struct PortableMicro {
   static constexpr int kMR = MRmax;
   static constexpr int kNR = NR;
-  // kPackedA: A is a packed tile, element (i, k) at a[k * kMR + i].
-  template <int R, bool kPackedA>
+  static constexpr bool kMasksColumns = false;
+  // L: where A's elements are (packed_gemm_driver.inc, a_at).
+  template <int R, ALayout L>
   static void tile(int64_t kc, const float* a, int64_t lda, const float* bp, float* c, int64_t ldc,
-                   const float* start, const float* start_m, bool first, bool relu) {
+                   const float* start, const float* start_m, bool first, bool relu, int64_t nv) {
+    (void)nv;  // always kNR: partial panels go through the driver's local tile
     float acc[R][NR] = {};
     for (int64_t k = 0; k < kc; ++k) {
       const float* b = bp + k * NR;
       for (int i = 0; i < R; ++i) {
-        const float av = kPackedA ? a[k * kMR + i] : a[i * lda + k];
+        const float av = *a_at<L, kMR>(a, lda, i, k);
         for (int j = 0; j < NR; ++j) acc[i][j] = std::fma(av, b[j], acc[i][j]);
       }
     }
@@ -41,11 +43,11 @@ struct PortableMicro {
 }  // namespace
 
 void gemm_f32_fma_k256_packed_4x16_scalar(const PackedGemmArgs& args, const GemmRange& range) {
-  packed_gemm_driver<PortableMicro<4, 16>>(args, range);
+  packed_gemm_driver<PortableMicro<4, 16>, ALayout::kKMajor>(args, range);
 }
 
 void gemm_f32_fma_k256_packed_4x8_scalar(const PackedGemmArgs& args, const GemmRange& range) {
-  packed_gemm_driver<PortableMicro<4, 8>>(args, range);
+  packed_gemm_driver<PortableMicro<4, 8>, ALayout::kKMajor>(args, range);
 }
 
 void conv2d_f32_fma_k256_implicit_4x16_scalar(const ConvGemmArgs& args, const ConvRange& range, float* panel) {
