@@ -113,7 +113,7 @@ int main(int argc, char** argv) {
   double peak[4] = {};
   for (Isa isa : isas)
     if (isa_supported(isa)) peak[static_cast<int>(isa)] = peak_gflops(isa);
-  std::printf("one-core FMA peak (16 chains, unrolled):");
+  std::printf("one-core FMA peak (14-16 chains, unrolled):");
   for (Isa isa : isas)
     if (isa_supported(isa)) std::printf("  %s %.1f GFLOP/s", isa_name(isa), peak[static_cast<int>(isa)]);
   std::printf("\n");

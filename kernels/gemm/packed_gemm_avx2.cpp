@@ -18,6 +18,11 @@ struct Avx2Micro {
   static constexpr int kMR = MRmax;
   static constexpr int kNR = 8 * NV;
   static constexpr bool kMasksColumns = false;
+  static void copy_row(const float* src, int64_t n, float* dst) {
+    int64_t k = 0;
+    for (; k + 8 <= n; k += 8) _mm256_store_ps(dst + k, _mm256_loadu_ps(src + k));
+    for (; k < n; ++k) dst[k] = src[k];
+  }
   // L: where A's elements are (packed_gemm_driver.inc, a_at).
   template <int R, ALayout L>
   static void tile(int64_t kc, const float* a, int64_t lda, const float* bp, float* c, int64_t ldc,
@@ -70,7 +75,7 @@ void pack_conv_panel_avx2(const ConvGemmArgs& g, int64_t k0, int64_t kc, int64_t
 }
 
 void gemm_f32_fma_k256_packed_6x16_avx2(const PackedGemmArgs& args, const GemmRange& range) {
-  packed_gemm_driver<Avx2Micro<6, 2>, ALayout::kKMajor>(args, range);
+  packed_gemm_driver<Avx2Micro<6, 2>, ALayout::kRows>(args, range);
 }
 
 void gemm_f32_fma_k256_packed_12x8_avx2(const PackedGemmArgs& args, const GemmRange& range) {

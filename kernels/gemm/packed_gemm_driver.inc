@@ -156,6 +156,9 @@ void packed_gemm_driver(const i2a::kernels::PackedGemmArgs& g, const i2a::kernel
 
 // Pack: the column-panel packer (pack_conv_panel's signature and floats;
 // the ISA's vector packer where there is one).
+// W's rows are read in place (stride K): a row copy as in packed_gemm_loops
+// would be made once per pixel panel, and measured slower at every backbone
+// shape (bench_gemm_kernels --only conv: 13-70 % more CPU time).
 template <class Micro, auto Pack = &i2a::kernels::pack_conv_panel>
 void conv_gemm_driver(const i2a::kernels::ConvGemmArgs& g, const i2a::kernels::ConvRange& r, float* panel) {
   constexpr int MR = Micro::kMR;
@@ -175,8 +178,8 @@ void conv_gemm_driver(const i2a::kernels::ConvGemmArgs& g, const i2a::kernels::C
         const int rows = static_cast<int>(std::min<int64_t>(MR, m_end - m0));
         const float* start_m = g.bias != nullptr ? g.bias + m0 : nullptr;
         // Without a bias the rows start from 0 (start = start_m = nullptr).
-        run_tile<Micro, ALayout::kInPlace>(rows, nv, kc, g.w + m0 * K + k0, K, panel, g.y + m0 * P + p0, P, nullptr, start_m,
-                               first, relu);
+        run_tile<Micro, ALayout::kInPlace>(rows, nv, kc, g.w + m0 * K + k0, K, panel, g.y + m0 * P + p0, P, nullptr,
+                                           start_m, first, relu);
       }
     }
   }

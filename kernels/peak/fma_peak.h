@@ -1,4 +1,4 @@
-// The FMA peak of one core for an ISA: a loop of 16 independent fused
+// The FMA peak of one core for an ISA: a loop of 14-16 independent fused
 // multiply-add chains, fully unrolled (a loop that is not unrolled, or with
 // fewer chains than latency x ports, reads a fraction of the real peak).
 // Benchmarks time it on the machine at hand and report every stage as a
@@ -18,7 +18,7 @@ float fma_peak_loop_avx2(int64_t iterations, float seed);
 float fma_peak_loop_avx512(int64_t iterations, float seed);
 float fma_peak_loop_neon(int64_t iterations, float seed);
 
-// Floating-point operations per iteration of the ISA's loop (16 chains x
+// Floating-point operations per iteration of the ISA's loop (chains x
 // lanes x 2); 0 if the ISA has no loop in this build.
 int64_t fma_peak_flops_per_iteration(Isa isa);
 // Runs the ISA's loop (which must be supported); returns its checksum.

@@ -23,7 +23,7 @@ float fma_peak_loop_scalar(int64_t iterations, float seed) {
 int64_t fma_peak_flops_per_iteration(Isa isa) {
   switch (isa) {
     case Isa::kScalar: return 16 * 2;
-    case Isa::kAvx2: return 16 * 8 * 2;
+    case Isa::kAvx2: return 14 * 8 * 2;  // 14 chains (fma_peak_avx2.cpp)
     case Isa::kAvx512: return 16 * 16 * 2;
     case Isa::kNeon: return 16 * 4 * 2;
   }
