@@ -39,8 +39,8 @@ void fill_scalar(KernelTable* t) {
   t->attention_fused = {attention_f32_fused_softmax_exp_1row_scalar, 1};
   t->rotary_apply = rotary_apply_scalar;
   t->bilinear_resize = bilinear_resize_scalar;
-  t->gemm_packed = {gemm_f32_fma_k256_packed_4x16_scalar, 16};
-  t->gemm_packed_narrow = {gemm_f32_fma_k256_packed_4x8_scalar, 8};
+  t->gemm_packed = {gemm_f32_fma_k256_packed_4x16_scalar, 16, 4};
+  t->gemm_packed_narrow = {gemm_f32_fma_k256_packed_4x8_scalar, 8, 4};
   t->conv_implicit = {conv2d_f32_fma_k256_implicit_4x16_scalar, 16};
 }
 
@@ -49,8 +49,8 @@ void fill_avx2(KernelTable* t) {
   fill_scalar(t);
   t->isa = Isa::kAvx2;
   t->gemm_f32_fma_k256 = gemm_f32_fma_k256_fma3;
-  t->gemm_packed = {gemm_f32_fma_k256_packed_6x16_avx2, 16};
-  t->gemm_packed_narrow = {gemm_f32_fma_k256_packed_12x8_avx2, 8};
+  t->gemm_packed = {gemm_f32_fma_k256_packed_6x16_avx2, 16, 6};
+  t->gemm_packed_narrow = {gemm_f32_fma_k256_packed_12x8_avx2, 8, 12};
   t->softmax_rows = softmax_rows_avx2;
   t->softmax_exp_rows = softmax_exp_f32_fma_lanes16_avx2;
   t->attention_fused = {attention_f32_fused_softmax_exp_8rows_avx2, 8};
@@ -60,13 +60,13 @@ void fill_avx2(KernelTable* t) {
 void fill_avx512(KernelTable* t) {
   fill_avx2(t);
   t->isa = Isa::kAvx512;
-  t->gemm_packed = {gemm_f32_fma_k256_packed_12x32_avx512, 32};
-  t->gemm_packed_narrow = {gemm_f32_fma_k256_packed_16x16_avx512, 16};
+  t->gemm_packed = {gemm_f32_fma_k256_packed_12x32_avx512, 32, 12};
+  t->gemm_packed_narrow = {gemm_f32_fma_k256_packed_16x16_avx512, 16, 16};
   // The opt-in bf16 mode only (never used by default paths). The AMX
   // slot is filled from CPUID alone: the tile state is asked of the OS only
   // when the mode is chosen (amx_bf16_permitted), not by every process.
-  if (cpu_has_avx512_bf16()) t->gemm_packed_bf16 = {gemm_bf16_dp2_k256_packed_12x32_avx512bf16, 32};
-  if (cpu_has_avx512_bf16() && cpu_has_amx_bf16()) t->gemm_packed_bf16_amx = {gemm_bf16_amx_k256_packed_32x32_amx, 32};
+  if (cpu_has_avx512_bf16()) t->gemm_packed_bf16 = {gemm_bf16_dp2_k256_packed_12x32_avx512bf16, 32, 12};
+  if (cpu_has_avx512_bf16() && cpu_has_amx_bf16()) t->gemm_packed_bf16_amx = {gemm_bf16_amx_k256_packed_32x32_amx, 32, 32};
   t->softmax_rows = softmax_rows_avx512;
   t->softmax_exp_rows = softmax_exp_f32_fma_lanes16_avx512;
   t->attention_fused = {attention_f32_fused_softmax_exp_16rows_avx512, 16};
@@ -78,8 +78,8 @@ void fill_avx512(KernelTable* t) {
 void fill_neon(KernelTable* t) {
   fill_scalar(t);
   t->isa = Isa::kNeon;
-  t->gemm_packed = {gemm_f32_fma_k256_packed_6x16_neon, 16};
-  t->gemm_packed_narrow = {gemm_f32_fma_k256_packed_12x8_neon, 8};
+  t->gemm_packed = {gemm_f32_fma_k256_packed_6x16_neon, 16, 6};
+  t->gemm_packed_narrow = {gemm_f32_fma_k256_packed_12x8_neon, 8, 12};
   t->softmax_rows = softmax_rows_neon;
   t->softmax_exp_rows = softmax_exp_f32_fma_lanes16_neon;
   t->attention_fused = {attention_f32_fused_softmax_exp_4rows_neon, 4};

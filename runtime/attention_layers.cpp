@@ -93,9 +93,10 @@ void self_attention_ffw_layer_split(const OpContext& ctx, int64_t heads, int64_t
   one.pool = nullptr;
   const int64_t hd = f / heads;
   const float scaling = query_scaling(hd);
+  const int64_t mr = kt.gemm_packed.mr;
   auto project = [&](int part, int parts) {
-    const int64_t q0 = t_out * part / parts, q1 = t_out * (part + 1) / parts;
-    const int64_t k0 = rows * part / parts, k1 = rows * (part + 1) / parts;
+    const int64_t q0 = row_split(t_out, part, parts, mr), q1 = row_split(t_out, part + 1, parts, mr);
+    const int64_t k0 = row_split(rows, part, parts, mr), k1 = row_split(rows, part + 1, parts, mr);
     if (q1 > q0) {
       const float* q_in = x + q0 * f;
       if (wa.adaln && mod_attn != nullptr) {
@@ -113,7 +114,7 @@ void self_attention_ffw_layer_split(const OpContext& ctx, int64_t heads, int64_t
   };
   ctx.pool->run(project);
   auto finish = [&](int part, int parts) {
-    const int64_t q0 = t_out * part / parts, q1 = t_out * (part + 1) / parts, n = q1 - q0;
+    const int64_t q0 = row_split(t_out, part, parts, mr), q1 = row_split(t_out, part + 1, parts, mr), n = q1 - q0;
     if (n == 0) return;
     float* xr = x + q0 * f;
     float* a = sc.a + q0 * f;

@@ -54,7 +54,7 @@ void packed_gemm(const OpContext& ctx, const Kernel& kernel, const Args& g) {
   const int64_t panels = (g.N + kernel.nr - 1) / kernel.nr;
   auto task = [&](int part, int parts) {
     if (g.M >= 8 * parts || panels < parts) {
-      const int64_t m0 = g.M * part / parts, m1 = g.M * (part + 1) / parts;
+      const int64_t m0 = row_split(g.M, part, parts, kernel.mr), m1 = row_split(g.M, part + 1, parts, kernel.mr);
       kernel.fn(g, {m0, m1, 0, g.N});
     } else {
       const int64_t p0 = panels * part / parts, p1 = panels * (part + 1) / parts;

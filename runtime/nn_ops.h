@@ -68,6 +68,20 @@ AttentionScratchSize attention_scratch_size(const kernels::KernelTable& k, int64
 
 void gemm(const OpContext& ctx, const kernels::GemmArgs& g);
 
+// Where part `part` of `parts` starts when n rows are split: the even split
+// point moved to the nearest multiple of `align` (a GEMM's row tile), so
+// that no part but the last ends in a partial tile (411 rows, tile 12: 204 +
+// 207 instead of 205 + 206, each a 1- or 2-row tail). Any split gives the
+// same bits; this one depends only on n, parts and align.
+inline int64_t row_split(int64_t n, int part, int parts, int64_t align) {
+  if (part <= 0) return 0;
+  if (part >= parts) return n;
+  const int64_t even = n * part / parts;
+  const int64_t a = align > 1 ? align : 1;
+  const int64_t snapped = (even + a / 2) / a * a;
+  return snapped < n ? snapped : n;
+}
+
 // y (rows x out, row stride ldy) = act(x (rows x in, row stride ldx) W^T + b).
 void linear(const OpContext& ctx, const LinearW& w, const float* x, int64_t ldx, int64_t rows, float* y,
             int64_t ldy, bool relu = false);

@@ -34,10 +34,13 @@ struct PackedGemmArgs {
 
 using PackedGemmFn = void (*)(const PackedGemmArgs& args, const GemmRange& range);
 
-// A packed GEMM variant and the panel width its packing must use.
+// A packed GEMM variant, the panel width its packing must use and its
+// register tile's rows (callers split rows at multiples of mr, so that no
+// part ends in a partial row tile; any split gives the same bits).
 struct PackedGemm {
   PackedGemmFn fn = nullptr;
   int64_t nr = 0;
+  int64_t mr = 1;
 };
 
 // Floats of a packed K x N operand for panel width nr.

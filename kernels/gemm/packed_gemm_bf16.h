@@ -53,6 +53,7 @@ using PackedGemmBf16Fn = void (*)(const PackedGemmBf16Args& args, const GemmRang
 struct PackedGemmBf16 {
   PackedGemmBf16Fn fn = nullptr;
   int64_t nr = 0;
+  int64_t mr = 1;  // register tile rows (the split rule of PackedGemm)
 };
 
 uint16_t bf16_from_f32(float v);

@@ -147,6 +147,10 @@ TEST(PackedGemm, PolicyShapesAndSplits) {
     // by rows, and by columns at a panel boundary.
     check_case(v, {411, 360, 120, 0, true, false, 7}, {{0, 200, 0, 360}, {200, 411, 0, 360}});
     if (HasFatalFailure()) return;
+    // The engine's split at a multiple of the row tile (nn_ops row_split).
+    const int64_t msplit = 411 / 2 / v.mr * v.mr;
+    check_case(v, {411, 120, 120, 0, true, true, 10}, {{0, msplit, 0, 120}, {msplit, 411, 0, 120}});
+    if (HasFatalFailure()) return;
     const int64_t nsplit = (360 / v.nr / 2) * v.nr;
     check_case(v, {411, 360, 120, 0, true, true, 8}, {{0, 411, 0, nsplit}, {0, 411, nsplit, 360}});
     if (HasFatalFailure()) return;
@@ -179,8 +183,8 @@ TEST(PackedGemm, TableUsesTheIsaVariants) {
     bool wide = false, narrow = false;
     for (const PackedVariant& v : kPacked) {
       if (v.isa != isa) continue;
-      wide |= v.fn == t.gemm_packed.fn && v.nr == t.gemm_packed.nr;
-      narrow |= v.fn == t.gemm_packed_narrow.fn && v.nr == t.gemm_packed_narrow.nr;
+      wide |= v.fn == t.gemm_packed.fn && v.nr == t.gemm_packed.nr && v.mr == t.gemm_packed.mr;
+      narrow |= v.fn == t.gemm_packed_narrow.fn && v.nr == t.gemm_packed_narrow.nr && v.mr == t.gemm_packed_narrow.mr;
     }
     EXPECT_TRUE(wide && narrow) << isa_name(isa);
   }
