@@ -18,6 +18,11 @@ struct NeonMicro {
   static constexpr int kMR = MRmax;
   static constexpr int kNR = 4 * NV;
   static constexpr bool kMasksColumns = false;
+  static void copy_row(const float* src, int64_t n, float* dst) {
+    int64_t k = 0;
+    for (; k + 4 <= n; k += 4) vst1q_f32(dst + k, vld1q_f32(src + k));
+    for (; k < n; ++k) dst[k] = src[k];
+  }
   // L: where A's elements are (packed_gemm_driver.inc, a_at).
   template <int R, ALayout L>
   static void tile(int64_t kc, const float* a, int64_t lda, const float* bp, float* c, int64_t ldc,
@@ -53,7 +58,7 @@ struct NeonMicro {
 }  // namespace
 
 void gemm_f32_fma_k256_packed_6x16_neon(const PackedGemmArgs& args, const GemmRange& range) {
-  packed_gemm_driver<NeonMicro<6, 4>, ALayout::kKMajor>(args, range);
+  packed_gemm_driver<NeonMicro<6, 4>, ALayout::kRows>(args, range);
 }
 
 void gemm_f32_fma_k256_packed_12x8_neon(const PackedGemmArgs& args, const GemmRange& range) {
