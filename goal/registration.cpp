@@ -240,17 +240,54 @@ std::vector<Rgb8> gather_colors(const std::vector<Rgb8>* colors, const std::vect
 }
 
 // Of the points of `queries` (subset) moved by `pose`, how many lie within
-// 3 d, 2 d and d of `other` (a RadiusGrid of radius 3 d).
+// 3 d and d of `other` (a RadiusGrid of radius 3 d).
 void count_near(const std::vector<Eigen::Vector3d>& queries, const std::vector<size_t>& sub, const RadiusGrid& other, const RigidTransform& pose,
-                double d, int threads, size_t* near3, size_t* near2, size_t* near1) {
+                double d, int threads, size_t* near3, size_t* near1) {
   std::vector<size_t> idx;
   std::vector<double> d2;
   nearest_all(other, queries, &sub, pose.R, pose.t, threads, &idx, &d2, 3.0 * d);
   for (double v : d2) {
     if (!std::isfinite(v)) continue;
     ++*near3;
-    *near2 += v <= 4.0 * d * d ? 1 : 0;
     *near1 += v <= d * d ? 1 : 0;
+  }
+}
+
+// Median distance from a point of the tree's cloud to its nearest other
+// point (a strided sample): the cloud's sampling spacing.
+double sampling_spacing(const KdTree& tree) {
+  std::vector<double> nn;
+  for (size_t i : stride_subsample(tree.size(), 256)) nn.push_back(tree.kth_distance(tree.points()[i], 2));
+  if (nn.empty()) return 0.0;
+  std::nth_element(nn.begin(), nn.begin() + static_cast<std::ptrdiff_t>(nn.size() / 2), nn.end());
+  return nn[nn.size() / 2];
+}
+
+// As count_near, but near1 counts the points within d of the other
+// cloud's surface: the distance to the plane fitted at the nearest point
+// at most d, and the nearest point itself within d plus the other cloud's
+// sampling spacing (on a cloud sampled more sparsely than d, a point on
+// its surface can lie farther than d from every sample of it).
+void count_near_surface(const std::vector<Eigen::Vector3d>& queries, const std::vector<size_t>& sub, const RadiusGrid& other, TargetNormals& normals,
+                        double spacing, const RigidTransform& pose, double d, int threads, size_t* near3, size_t* near1) {
+  std::vector<size_t> idx;
+  std::vector<double> d2;
+  nearest_all(other, queries, &sub, pose.R, pose.t, threads, &idx, &d2, 3.0 * d);
+  std::vector<size_t> matched, which;
+  for (size_t j = 0; j < d2.size(); ++j) {
+    if (!std::isfinite(d2[j])) continue;
+    matched.push_back(idx[j]);
+    which.push_back(j);
+  }
+  std::vector<Eigen::Vector3d> nrm, centre;
+  normals.lookup(matched, threads, &nrm, &centre);
+  const double reach = d + spacing;
+  for (size_t m = 0; m < matched.size(); ++m) {
+    ++*near3;
+    const size_t j = which[m];
+    const Eigen::Vector3d p = pose.apply(queries[sub[j]]);
+    const double plane = std::abs((p - centre[m]).dot(nrm[m]));
+    *near1 += plane <= d && d2[j] <= reach * reach ? 1 : 0;
   }
 }
 
@@ -275,6 +312,7 @@ Result<RegistrationResult> register_clouds(const std::vector<Eigen::Vector3d>& s
   const bool sym = options.symmetric;
   const int normal_k = sym ? options.normal_neighbours : 8;  // the refinements' and the polish's
   const double d = options.inlier_distance;
+  const double normal_radius = sym ? options.normal_radius * d : 0.0;
   const double tol2 = options.color_tolerance * options.color_tolerance;
 
   // Sparse clutter (sensor outliers) leaves both clouds the same way before
@@ -336,16 +374,16 @@ Result<RegistrationResult> register_clouds(const std::vector<Eigen::Vector3d>& s
   const auto build_exact = [&] {
     tree_ptr = std::make_unique<KdTree>(tgt);
     scorer_ptr = std::make_unique<RadiusGrid>(tgt, d, tree_ptr.get());
-    target_normals_ptr = std::make_unique<TargetNormals>(*tree_ptr, normal_k);
+    target_normals_ptr = std::make_unique<TargetNormals>(*tree_ptr, normal_k, normal_radius);
     if (sym && options.sparse_refine_above > 0 && tgt.size() > options.sparse_refine_above) {
       tgt_sparse = gather(tgt, stride_subsample(tgt.size(), (tgt.size() + 1) / 2));
       sparse_tree_ptr = std::make_unique<KdTree>(tgt_sparse);
-      sparse_normals_ptr = std::make_unique<TargetNormals>(*sparse_tree_ptr, normal_k);
+      sparse_normals_ptr = std::make_unique<TargetNormals>(*sparse_tree_ptr, normal_k, normal_radius);
     }
     if (sym && options.both_ways_polish) {
       src_tree_ptr = std::make_unique<KdTree>(src);
       src_search_ptr = std::make_unique<RadiusGrid>(src, d, src_tree_ptr.get());
-      if (options.point_to_plane) src_normals_ptr = std::make_unique<TargetNormals>(*src_tree_ptr, normal_k);
+      if (options.point_to_plane) src_normals_ptr = std::make_unique<TargetNormals>(*src_tree_ptr, normal_k, normal_radius);
     }
   };
   if (threads >= 2) builder.thread = std::thread(build_exact);
@@ -530,6 +568,7 @@ Result<RegistrationResult> register_clouds(const std::vector<Eigen::Vector3d>& s
   polish.lambda = options.polish_lambda;
   polish.threads = threads;
   if (options.point_to_plane) polish.normals = &target_normals;
+  polish.plane_centres = sym && options.plane_centres;
   const auto polish_pose = [&](const RigidTransform& from) {
     RigidTransform t = trimmed_icp(src, &fine, scorer, from, polish).transform;
     t.R = orthonormalize(t.R);
@@ -661,12 +700,24 @@ Result<RegistrationResult> register_clouds(const std::vector<Eigen::Vector3d>& s
   // lets fit), the share within d, both sides on their fine subsets. A
   // right pose puts nearly all of them within d; a pose that merely crosses
   // the other surface, or clouds of different shapes, leave many between d
-  // and 3 d.
+  // and 3 d. Symmetric search: within d of the other cloud's *surface* (the
+  // plane at the nearest point, that point within d plus the cloud's
+  // sampling spacing): a right pose of a cloud sampled more sparsely than d
+  // (a 50 cm object, 12k points) puts many points farther than d from every
+  // sample of the other side, which called three in four right 50 cm
+  // estimates "loose" (issue 10, sixth round). The one-sided search keeps
+  // the distance to the nearest point (the goal stage was tuned with it).
   {
     const RadiusGrid wide_target(tgt, 3.0 * d), wide_source(src, 3.0 * d);
-    size_t s3 = 0, s2 = 0, s1 = 0, t3 = 0, t2 = 0, t1 = 0;
-    count_near(src, fine, wide_target, out.transform, d, threads, &s3, &s2, &s1);
-    count_near(tgt, tgt_fine, wide_source, out.transform.inverse(), d, threads, &t3, &t2, &t1);
+    size_t s3 = 0, s1 = 0, t3 = 0, t1 = 0;
+    if (src_normals_ptr) {
+      count_near_surface(src, fine, wide_target, target_normals, sampling_spacing(*tree_ptr), out.transform, d, threads, &s3, &s1);
+      count_near_surface(tgt, tgt_fine, wide_source, *src_normals_ptr, sampling_spacing(*src_tree_ptr), out.transform.inverse(), d, threads, &t3,
+                         &t1);
+    } else {
+      count_near(src, fine, wide_target, out.transform, d, threads, &s3, &s1);
+      count_near(tgt, tgt_fine, wide_source, out.transform.inverse(), d, threads, &t3, &t1);
+    }
     out.tightness = s3 + t3 ? static_cast<double>(s1 + t1) / static_cast<double>(s3 + t3) : 0.0;
   }
   // Nothing fits when neither cloud fits the other (one-sided: when the

@@ -87,6 +87,17 @@ struct RegistrationOptions {
   // span about the noise, and their normals biased the polish by 1-4 deg
   // (issue 10's matrix).
   int normal_neighbours = 32;
+  // Symmetric search, opt-in (issue 10, sixth round: more precise, but not
+  // yet safe, docs/goal.md): normal_radius > 0 fits each normal to every
+  // point within this many inlier distances when the k nearest lie closer
+  // (on a densely sampled small object they span less than the noise);
+  // plane_centres makes the polish's residuals run to the plane through
+  // that metric neighbourhood's centroid rather than through the noisy
+  // nearest point. On the matrix: 25 more estimates within 1 deg / 2 mm,
+  // but the both-ways gap of small objects then no longer exposes their
+  // remaining error (2 confident and wrong on the second draw).
+  double normal_radius = 0.0;
+  bool plane_centres = false;
   // Symmetric search: the best pose turned by 90, 180, 270 deg about each of
   // the source's principal axes is refined too, so that a near-symmetric
   // twin the screening lost is found (better) or reported (comparable).
@@ -174,7 +185,7 @@ struct RegistrationResult {
   double rmse = 0.0;            // over those inliers, metres
   double overlap = 0.0;         // fraction of target points within 2 x inlier_distance of the moved source (fine subset)
   double reverse_fitness = 0.0; // fraction of target points within inlier_distance of the moved source (its dense points)
-  double tightness = 0.0;       // of the points within 3 inlier distances of the other cloud, the share within one (both sides)
+  double tightness = 0.0;       // of the points within 3 inlier distances of the other cloud, the share within one (both sides; symmetric search: of its surface)
   int hypotheses = 0;           // tried
   int chosen_hypothesis = -1;   // index in the order tried (source-side hypotheses first, then target-side ones)
   double color_agreement = 1.0; // fraction of inliers whose colours agree (1 when no colours given)

@@ -33,8 +33,8 @@ double neighbourhood_cell(const KdTree& tree, size_t k) {
 
 }  // namespace
 
-TargetNormals::TargetNormals(const KdTree& tree, int k)
-    : tree_(tree), k_(k), normals_(tree.size()), state_(new std::atomic<uint8_t>[tree.size()]()) {
+TargetNormals::TargetNormals(const KdTree& tree, int k, double min_radius)
+    : tree_(tree), k_(k), min_radius_(min_radius), normals_(tree.size()), centres_(tree.size()), state_(new std::atomic<uint8_t>[tree.size()]()) {
   // Below a few thousand points the tree is as fast and the grid not worth building.
   const size_t kk = std::min<size_t>(static_cast<size_t>(std::max(k_, 1)), 32);
   if (tree.size() >= 4096) {
@@ -43,21 +43,37 @@ TargetNormals::TargetNormals(const KdTree& tree, int k)
   }
 }
 
-Eigen::Vector3d TargetNormals::compute(size_t i, std::vector<std::pair<double, uint32_t>>* scratch, std::vector<size_t>* nn) const {
+Eigen::Vector3d TargetNormals::compute(size_t i, std::vector<std::pair<double, uint32_t>>* scratch, std::vector<size_t>* nn,
+                                       Eigen::Vector3d* centre) const {
   const std::vector<Eigen::Vector3d>& pts = tree_.points();
   const size_t k = std::min<size_t>(static_cast<size_t>(std::max(k_, 1)), std::min<size_t>(32, pts.size()));
   if (grid_ == nullptr || !grid_->nearest_k(pts[i], k, scratch, nn)) tree_.knn(pts[i], k, nn);
+  bool metric = false;
+  if (min_radius_ > 0.0 && !nn->empty() && (pts[nn->back()] - pts[i]).norm() < min_radius_) {
+    std::vector<std::pair<size_t, double>> within;
+    tree_.radius(pts[i], min_radius_, &within);
+    nn->clear();
+    for (const auto& w : within) nn->push_back(w.first);
+    metric = true;
+  }
   Eigen::Vector3d c = Eigen::Vector3d::Zero();
   for (size_t j : *nn) c += pts[j];
   c /= static_cast<double>(nn->size());
   Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
   for (size_t j : *nn) cov += (pts[j] - c) * (pts[j] - c).transpose();
   Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(cov);
+  // The plane's anchor: the neighbourhood's centroid where that is the
+  // small metric one (its offset from a curved surface, r^2 / 4R, is a
+  // fraction of the noise it averages out); elsewhere the point itself
+  // (32 neighbours of a sparse cloud span centimetres, and their centroid
+  // lies off any curved surface or edge).
+  *centre = metric ? c : pts[i];
   return es.eigenvectors().col(0);
 }
 
-void TargetNormals::lookup(const std::vector<size_t>& indices, int threads, std::vector<Eigen::Vector3d>* out) {
+void TargetNormals::lookup(const std::vector<size_t>& indices, int threads, std::vector<Eigen::Vector3d>* out, std::vector<Eigen::Vector3d>* centres) {
   out->resize(indices.size());
+  if (centres != nullptr) centres->resize(indices.size());
   // (index, position) of every request not published yet, sorted so that
   // each missing index is computed once per call.
   std::vector<std::pair<size_t, size_t>> missing;
@@ -65,6 +81,7 @@ void TargetNormals::lookup(const std::vector<size_t>& indices, int threads, std:
     const size_t i = indices[j];
     if (state_[i].load(std::memory_order_acquire) == kPublished) {
       (*out)[j] = normals_[i];
+      if (centres != nullptr) (*centres)[j] = centres_[i];
     } else {
       missing.emplace_back(i, j);
     }
@@ -82,11 +99,16 @@ void TargetNormals::lookup(const std::vector<size_t>& indices, int threads, std:
     std::vector<size_t> nn;
     for (size_t u = b; u < e; ++u) {
       const size_t i = missing[first[u]].first;
-      const Eigen::Vector3d n = compute(i, &scratch, &nn);
-      for (size_t m = first[u]; m < first[u + 1]; ++m) (*out)[missing[m].second] = n;
+      Eigen::Vector3d centre;
+      const Eigen::Vector3d n = compute(i, &scratch, &nn, &centre);
+      for (size_t m = first[u]; m < first[u + 1]; ++m) {
+        (*out)[missing[m].second] = n;
+        if (centres != nullptr) (*centres)[missing[m].second] = centre;
+      }
       uint8_t expected = kFree;
       if (state_[i].compare_exchange_strong(expected, kWriting, std::memory_order_acq_rel)) {
         normals_[i] = n;
+        centres_[i] = centre;
         state_[i].store(kPublished, std::memory_order_release);
       }
     }

@@ -32,22 +32,31 @@ namespace i2a::goal {
 
 class TargetNormals {
  public:
-  TargetNormals(const KdTree& tree, int k = 8);
+  // min_radius > 0: when the k nearest lie closer than it, the normal is
+  // fitted to every point within min_radius instead (a metric
+  // neighbourhood: on a densely sampled small object the k nearest span
+  // less than the noise, and their plane is the noise's, not the surface's).
+  TargetNormals(const KdTree& tree, int k = 8, double min_radius = 0.0);
   // Normals of `indices` (duplicates allowed) into *out, in order;
   // computes (over `threads`) and publishes the ones not cached yet. Safe to
   // call from several threads at once.
-  void lookup(const std::vector<size_t>& indices, int threads, std::vector<Eigen::Vector3d>* out);
+  // With `centres`, also each plane's anchor: the metric neighbourhood's
+  // centroid where min_radius applied, the point itself elsewhere.
+  void lookup(const std::vector<size_t>& indices, int threads, std::vector<Eigen::Vector3d>* out, std::vector<Eigen::Vector3d>* centres = nullptr);
   // How many normals were computed, by any thread (a normal computed by two
   // threads at once counts twice): for tests and profiling.
   size_t computed() const { return computed_.load(std::memory_order_relaxed); }
 
  private:
-  Eigen::Vector3d compute(size_t i, std::vector<std::pair<double, uint32_t>>* scratch, std::vector<size_t>* nn) const;
+  // The normal; the plane's anchor (see lookup) into *centre.
+  Eigen::Vector3d compute(size_t i, std::vector<std::pair<double, uint32_t>>* scratch, std::vector<size_t>* nn, Eigen::Vector3d* centre) const;
 
   const KdTree& tree_;
   int k_;
+  double min_radius_;
   std::unique_ptr<RadiusGrid> grid_;  // null when the cloud is too small to need it
   std::vector<Eigen::Vector3d> normals_;
+  std::vector<Eigen::Vector3d> centres_;
   // 0 free, 1 being written, 2 published (normals_[i] readable after an
   // acquire load of 2).
   std::unique_ptr<std::atomic<uint8_t>[]> state_;

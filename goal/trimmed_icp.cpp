@@ -55,7 +55,7 @@ IcpResult trimmed_icp(const std::vector<Eigen::Vector3d>& source, const std::vec
   std::vector<size_t> nn_index;
   std::vector<double> nn_d2;
   std::vector<std::pair<double, size_t>> order(n);
-  std::vector<Eigen::Vector3d> src, dst, nrm;
+  std::vector<Eigen::Vector3d> src, dst, nrm, centres;
   std::vector<size_t> matched;
   src.reserve(n);
   dst.reserve(n);
@@ -112,7 +112,8 @@ IcpResult trimmed_icp(const std::vector<Eigen::Vector3d>& source, const std::vec
     if (options.normals != nullptr) {
       matched.clear();
       for (size_t j = 0; j < k; ++j) matched.push_back(nn_index[order[j].second]);
-      options.normals->lookup(matched, options.threads, &nrm);
+      options.normals->lookup(matched, options.threads, &nrm, options.plane_centres ? &centres : nullptr);
+      if (options.plane_centres) dst.swap(centres);
       for (size_t j = 0; j < k; ++j) src[j] = res.transform.apply(src[j]);
       stepped = point_to_plane_step(src, dst, nrm, res.transform, &next);
       if (!stepped) {

@@ -39,6 +39,13 @@ struct IcpOptions {
   // normals (faster, more precise convergence near the optimum); a step that
   // is ill-conditioned falls back to Kabsch.
   TargetNormals* normals = nullptr;
+  // With normals: residuals to the plane through the normals' anchor
+  // (TargetNormals: the centroid of a metric neighbourhood, else the point)
+  // instead of through the matched point. On a noisy, densely sampled
+  // target the nearest point is the one whose noise happens to lie towards
+  // the query, which shrinks every residual; the centroid averages that
+  // noise out.
+  bool plane_centres = false;
 };
 
 struct IcpResult {

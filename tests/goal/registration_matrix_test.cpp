@@ -9,7 +9,7 @@
 // The issue asks for >= 95 % correct and 0 wrong; both are printed as
 // measured (the first is not met: docs/goal.md). Asserted on the full
 // matrix: no trial confident and wrong, the directions agree (correct
-// trials within 15 % of a direction's trials of each other), >= 45 %
+// trials within 15 % of a direction's trials of each other), >= 54 %
 // correct; always: every flag with its reason. I2A_MATRIX_CSV=1 prints
 // one line of figures per trial (for investigating the verdict).
 // The matrix (factor x direction) is printed.
@@ -220,11 +220,11 @@ TEST(RegistrationMatrix, BothDirectionsEveryFactorConfidentOnlyWhenRight) {
   if (full) {
     EXPECT_LE(std::abs(correct_dir[0] - correct_dir[1]), static_cast<int>(0.15 * per_direction) + 1)
         << "registration must not depend on which cloud is the partial or cluttered one";
-    // Measured (issue 10, fourth round): 147 correct (77 / 70 by
-    // direction), 173 flagged, 0 wrong; seed base 500000 (not asserted):
-    // 138 / 182 / 0.
+    // Measured (issue 10, sixth round: tightness to the other cloud's
+    // surface): 174 correct, 146 flagged, 0 wrong; seed base 500000 (not
+    // asserted): 177 / 143 / 0 (fourth round: 147 / 173 / 0 and 138 / 182 / 0).
     EXPECT_EQ(sum.wrong, 0) << "an estimate reported as confident must be within 1 deg and 2 mm";
-    EXPECT_GE(sum.correct, static_cast<int>(0.45 * n));
+    EXPECT_GE(sum.correct, static_cast<int>(0.54 * n));
   }
   EXPECT_EQ(unexplained_flags, 0) << "every ambiguous or doubtful verdict must say why";
 }

@@ -7,12 +7,15 @@
 // clear failure when nothing fits, degenerate clouds.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cstdio>
+#include <cstdlib>
 
 #include "goal/kabsch.h"
 #include "goal/ply_io.h"
 #include "goal/registration.h"
 #include "tests/goal/goal_test_util.h"
+#include "tests/goal/registration_matrix.h"
 #include "tests/goal/registration_trials.h"
 
 namespace i2a::goal {
@@ -81,6 +84,90 @@ TEST(Registration, SyntheticObjectUnderNoiseOutliersAndPartialOverlap) {
   const Tally t = run_trials("synthetic L-shaped object", testing::synthetic_object(), 12, 7);
   EXPECT_GE(t.ours, 11);
   EXPECT_LE(t.release, 0);
+}
+
+// Precision on a small object (issue 10, sixth round): a 5 cm L-shape
+// seen whole from both sides, 1 mm noise, nothing else wrong, with the
+// default polish and with the opt-in metric normals and plane centres
+// (RegistrationOptions::normal_radius, plane_centres). Measured on these 8
+// cases: mean rotation error 0.58 deg by default, 0.28 deg with the opt-in
+// (12 cases at 8 cm: 0.28 and 0.26; without noise 0.12 deg, the offset
+// between the two resamples of the synthetic grid).
+// I2A_PRECISION_NOISE and I2A_PRECISION_SIZE (metres) vary the experiment.
+struct Precision {
+  double mean_deg = 0.0, max_deg = 0.0, mean_mm = 0.0;
+  int confident = 0;
+};
+
+Precision small_object_precision(bool metric_normals, int n) {
+  testing::CaseOptions o;
+  o.first = o.second = {1.0, 0.0, 0.001};
+  if (const char* e = std::getenv("I2A_PRECISION_NOISE")) o.first.noise = o.second.noise = std::atof(e);
+  o.min_size = o.max_size = 0.05;
+  if (const char* e = std::getenv("I2A_PRECISION_SIZE")) o.min_size = o.max_size = std::atof(e);
+  const std::vector<Eigen::Vector3d> cloud = testing::synthetic_object();
+  Precision p;
+  for (int k = 0; k < n; ++k) {
+    const testing::RegistrationCase rc = testing::make_case(cloud, 7000 + static_cast<uint64_t>(k), o);
+    const testing::Direction d = testing::forward(rc);
+    RegistrationOptions opt;
+    opt.inlier_distance = std::max(0.004, rc.size / 100.0);
+    opt.threads = 2;
+    if (metric_normals) {
+      opt.normal_radius = 1.0;
+      opt.plane_centres = true;
+    }
+    Result<RegistrationResult> r = register_clouds(*d.source, *d.target, opt);
+    EXPECT_TRUE(r.is_ok()) << r.status().message();
+    if (!r.is_ok()) continue;
+    const RegistrationResult& v = r.value();
+    const double ea = testing::rotation_error_deg(d, v.transform), et = 1000.0 * testing::centroid_error_m(d, v.transform);
+    p.mean_deg += ea / n;
+    p.mean_mm += et / n;
+    p.max_deg = std::max(p.max_deg, ea);
+    p.confident += v.verdict == RegistrationVerdict::kConfident;
+    std::printf("  case %d: %.3f deg, %.2f mm, %s, both ways %.2f deg, spread %.2f deg, runner-up %.2f at %.0f deg\n", k, ea, et, verdict_name(v.verdict),
+                v.both_ways_angle * 180.0 / M_PI, v.polish_spread_angle * 180.0 / M_PI, v.runner_up_fitness, v.runner_up_angle * 180.0 / M_PI);
+  }
+  std::printf("%.0f cm L-shape, %.1f mm noise, whole on both sides, %s: rotation error mean %.3f deg (max %.3f), centroid error mean %.2f mm, "
+              "%d of %d confident\n",
+              100.0 * o.min_size, 1000.0 * o.first.noise, metric_normals ? "metric normals + plane centres" : "default polish", p.mean_deg, p.max_deg,
+              p.mean_mm, p.confident, n);
+  return p;
+}
+
+TEST(Registration, SmallObjectUnderNoisePrecision) {
+  const Precision plain = small_object_precision(false, 8);
+  const Precision metric = small_object_precision(true, 8);
+  if (std::getenv("I2A_PRECISION_NOISE") || std::getenv("I2A_PRECISION_SIZE")) return;  // an experiment: printed only
+  EXPECT_LT(plain.mean_deg, 1.0);
+  EXPECT_LT(metric.mean_deg, 0.75 * plain.mean_deg) << "the metric normals and plane centres are the more precise polish";
+}
+
+// Tightness is measured to the other cloud's surface (issue 10, sixth
+// round): a large object sampled more sparsely than the inlier distance,
+// registered right, must not be called loose because its points lie
+// farther than the inlier distance from the other side's samples.
+TEST(Registration, SparselySampledLargeObjectIsNotLoose) {
+  testing::CaseOptions o;
+  o.first = o.second = {1.0, 0.0, 0.001};
+  o.min_size = o.max_size = 0.5;
+  const std::vector<Eigen::Vector3d> cloud = testing::synthetic_object(24);
+  const testing::RegistrationCase rc = testing::make_case(cloud, 4242, o);
+  const testing::Direction d = testing::forward(rc);
+  RegistrationOptions opt;
+  opt.inlier_distance = 0.005;
+  opt.threads = 2;
+  Result<RegistrationResult> r = register_clouds(*d.source, *d.target, opt);
+  ASSERT_TRUE(r.is_ok()) << r.status().message();
+  const RegistrationResult& v = r.value();
+  std::printf("50 cm L-shape, %zu + %zu points: %.3f deg, %.2f mm, fit %.2f / %.2f, tightness %.2f, %s\n", d.source->size(), d.target->size(),
+              testing::rotation_error_deg(d, v.transform), 1000.0 * testing::centroid_error_m(d, v.transform), v.fitness, v.reverse_fitness,
+              v.tightness, verdict_name(v.verdict));
+  EXPECT_LT(testing::rotation_error_deg(d, v.transform), 1.0);
+  EXPECT_LT(testing::centroid_error_m(d, v.transform), 0.002);
+  EXPECT_GE(v.tightness, RegistrationOptions{}.min_tightness);
+  EXPECT_LT(v.fitness, 0.9) << "the case is meant to be sampled more sparsely than the inlier distance";
 }
 
 TEST(Registration, BitIdenticalForOneAndTwoThreads) {
