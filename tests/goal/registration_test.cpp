@@ -136,10 +136,24 @@ Precision small_object_precision(bool metric_normals, int n) {
   return p;
 }
 
+#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
+#define I2A_PRECISION_SANITIZED 1
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer) || __has_feature(thread_sanitizer) || __has_feature(undefined_behavior_sanitizer)
+#define I2A_PRECISION_SANITIZED 1
+#endif
+#endif
+#ifndef I2A_PRECISION_SANITIZED
+#define I2A_PRECISION_SANITIZED 0
+#endif
+
 TEST(Registration, SmallObjectUnderNoisePrecision) {
-  const Precision plain = small_object_precision(false, 8);
-  const Precision metric = small_object_precision(true, 8);
-  if (std::getenv("I2A_PRECISION_NOISE") || std::getenv("I2A_PRECISION_SIZE")) return;  // an experiment: printed only
+  // Under the sanitizers (10-20x slower) one case each: the code paths, not
+  // the statistics, which are then only printed.
+  const int n = I2A_PRECISION_SANITIZED ? 1 : 8;
+  const Precision plain = small_object_precision(false, n);
+  const Precision metric = small_object_precision(true, n);
+  if (I2A_PRECISION_SANITIZED || std::getenv("I2A_PRECISION_NOISE") || std::getenv("I2A_PRECISION_SIZE")) return;  // printed only
   EXPECT_LT(plain.mean_deg, 1.0);
   EXPECT_LT(metric.mean_deg, 0.75 * plain.mean_deg) << "the metric normals and plane centres are the more precise polish";
 }
