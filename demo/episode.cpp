@@ -215,11 +215,6 @@ Result<EpisodeResult> run_episode(Policy* policy, const EpisodeOptions& options,
   result.goal_rgb.assign(g.goal_image.rgb.data, g.goal_image.rgb.data + 3 * plane);
   result.image_size = goal_view.size();
   result.initial_rgb = initial.rgb;
-  std::vector<float> gt(16);
-  const Eigen::Matrix4d t_obj = g.t_obj.matrix();
-  for (int r = 0; r < 4; ++r) {
-    for (int c = 0; c < 4; ++c) gt[static_cast<size_t>(4 * r + c)] = static_cast<float>(t_obj(r, c));
-  }
   std::unique_ptr<OraclePolicy> oracle;
   if (options.oracle) {
     Result<world::ExpertPlan> plan = world::plan_expert(scene, isometry(g.t_obj_origin));
@@ -228,6 +223,13 @@ Result<EpisodeResult> run_episode(Policy* policy, const EpisodeOptions& options,
     policy = oracle.get();
   }
   const PolicyShape& shape = policy->shape();
+  std::vector<float> gt(16);
+  // The official convention (centroid) unless the policy's architecture
+  // reads T_obj about the world origin (the goal anchors).
+  const Eigen::Matrix4d t_obj = shape.t_obj_origin ? g.t_obj_origin.matrix() : g.t_obj.matrix();
+  for (int r = 0; r < 4; ++r) {
+    for (int c = 0; c < 4; ++c) gt[static_cast<size_t>(4 * r + c)] = static_cast<float>(t_obj(r, c));
+  }
   const std::vector<float> instruction = world::instruction_embedding(scene.task.instruction_id());
 
   FlightLog& log = result.log;

@@ -40,6 +40,7 @@ Result<std::unique_ptr<EnginePolicy>> EnginePolicy::load(const std::string& path
   p->shape_.dim = c.instruction_dim;
   p->shape_.uses_instruction = c.use_instruction;
   p->shape_.uses_t_obj = c.has_transformation_token();
+  p->shape_.t_obj_origin = c.has_goal_anchors();
   p->shape_.quaternion_xyzw = c.quaternion_order == model_format::QuaternionOrder::kXyzw;
   p->shape_.traj_len = 1;
   if (c.num_cameras < 1 || c.num_cameras > 2) return Status::error("policy '" + path + "': " + std::to_string(c.num_cameras) + " cameras, the demo has 1 or 2 (front, imagined goal)");

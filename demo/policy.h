@@ -28,6 +28,7 @@ struct PolicyShape {
   int image_size = 128;              // H = W of every camera
   int64_t ncam = 2, nhist = 3, gripper_dim = 8, tokens = 53, dim = 512, traj_len = 1;
   bool uses_instruction = true, uses_t_obj = true;
+  bool t_obj_origin = false;         // gt_matrix about the world origin (goal-anchor policies), else centroid
   bool quaternion_xyzw = true;
 };
 

@@ -10,11 +10,20 @@ const char* architecture_name(Architecture a) {
     case Architecture::kImagine2Act: return "imagine2act";
     case Architecture::kDiffuserActor: return "diffuser_actor";
     case Architecture::kImagine2ActVectorToken: return "imagine2act_vector_token";
+    case Architecture::kImagine2ActGoalAnchor: return "imagine2act_goal_anchor";
   }
   return "unknown";
 }
 
-uint16_t format_minor_for(Architecture a) { return a == Architecture::kImagine2ActVectorToken ? 1 : 0; }
+uint16_t format_minor_for(Architecture a) {
+  switch (a) {
+    case Architecture::kImagine2ActVectorToken: return 1;
+    case Architecture::kImagine2ActGoalAnchor: return 2;
+    case Architecture::kImagine2Act:
+    case Architecture::kDiffuserActor: return 0;
+  }
+  return 0;
+}
 
 PolicyConfig paper_config() {
   PolicyConfig c;

@@ -17,10 +17,13 @@ namespace i2a::model_format {
 // kImagine2ActVectorToken is this project's variant (format 1.1): the
 // official transformation token plus a vector encoder of all 12 numbers of
 // T_obj, added to it (SPEC.md §3.3, docs/training.md "The vector token").
-enum class Architecture : uint8_t { kImagine2Act, kDiffuserActor, kImagine2ActVectorToken };
+// kImagine2ActGoalAnchor (format 1.2) adds to that nhist goal-anchor tokens
+// in the head's self-attention (SPEC.md §3 item 6, docs/training.md
+// "Session 7: goal anchors").
+enum class Architecture : uint8_t { kImagine2Act, kDiffuserActor, kImagine2ActVectorToken, kImagine2ActGoalAnchor };
 enum class QuaternionOrder : uint8_t { kXyzw, kWxyz };
 
-// "imagine2act", "diffuser_actor", "imagine2act_vector_token"
+// "imagine2act", "diffuser_actor", "imagine2act_vector_token", "imagine2act_goal_anchor"
 const char* architecture_name(Architecture a);
 // The format minor version a file of this architecture is written with
 // (0 for the official architectures, so their files stay 1.0).
@@ -84,7 +87,10 @@ struct PolicyConfig {
   std::string source_sha256;
 
   bool has_transformation_token() const { return architecture != Architecture::kDiffuserActor; }
-  bool has_vector_token() const { return architecture == Architecture::kImagine2ActVectorToken; }
+  bool has_vector_token() const {
+    return architecture == Architecture::kImagine2ActVectorToken || architecture == Architecture::kImagine2ActGoalAnchor;
+  }
+  bool has_goal_anchors() const { return architecture == Architecture::kImagine2ActGoalAnchor; }
   uint32_t head_dim() const { return embedding_dim / num_heads; }
   // Context tokens per camera = (H/8) * (W/8): the FPN level res3.
   uint32_t tokens_per_camera() const { return (image_height / 8) * (image_width / 8); }

@@ -9,9 +9,10 @@ namespace i2a::model_format::wire {
 
 constexpr char kMagic[8] = {'I', '2', 'A', 'P', 'O', 'L', 'C', 'Y'};
 constexpr uint16_t kVersionMajor = 1;
-// 1.1 adds the architecture "imagine2act_vector_token" and its two tensors;
-// files of the 1.0 architectures are still written as 1.0.
-constexpr uint16_t kVersionMinor = 1;
+// 1.1 adds the architecture "imagine2act_vector_token" and its two tensors,
+// 1.2 "imagine2act_goal_anchor" and its embedding; files are written with
+// the lowest minor that holds them (the 1.0 architectures still as 1.0).
+constexpr uint16_t kVersionMinor = 2;
 constexpr uint32_t kByteOrderMark = 0x01020304u;
 constexpr uint32_t kHeaderSize = 128;
 constexpr uint32_t kAlignment = 64;

@@ -117,6 +117,7 @@ std::vector<ExpectedTensor> expected_tensors(const PolicyConfig& c) {
 
   const std::string h = "prediction_head.";
   b.linear(h + "traj_encoder", f, 9);
+  if (c.has_goal_anchors()) b.linear(h + "goal_anchor_encoder", f, 3 * static_cast<uint64_t>(c.nhist));
   b.linear(h + "time_emb.1", f, f);
   b.linear(h + "time_emb.3", f, f);
   const uint64_t gripper_tokens = c.nhist + (c.has_transformation_token() ? 1 : 0);

@@ -140,9 +140,11 @@ KeySpec array_key(const char* key, ValueType type, Access access) {
 const std::vector<KeySpec>& key_table() {
   static const std::vector<KeySpec> table = [] {
     std::vector<KeySpec> t;
-    // Index = the enum's value; "imagine2act_vector_token" needs format 1.1
-    // (checked by the reader against the header's minor version).
-    t.push_back(choice_key("general.architecture", {"imagine2act", "diffuser_actor", "imagine2act_vector_token"},
+    // Index = the enum's value; "imagine2act_vector_token" needs format 1.1,
+    // "imagine2act_goal_anchor" 1.2 (checked by the reader against the
+    // header's minor version).
+    t.push_back(choice_key("general.architecture",
+                           {"imagine2act", "diffuser_actor", "imagine2act_vector_token", "imagine2act_goal_anchor"},
                            [](const PolicyConfig& c) { return static_cast<size_t>(c.architecture); },
                            [](PolicyConfig* c, size_t i) { c->architecture = static_cast<Architecture>(i); }));
     t.push_back(string_key("general.exporter_version", [](PolicyConfig& c) -> std::string& { return c.exporter_version; }));

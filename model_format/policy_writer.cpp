@@ -31,14 +31,17 @@ void store(std::vector<uint8_t>* out, size_t at, T v) {
 
 void pad_to_alignment(std::vector<uint8_t>* out) { out->resize(align_up(out->size()), 0); }
 
-// The lowest minor version that can hold these entries (SPEC §5): 1.1 only
-// for the vector-token architecture, so every 1.0 file is written as before.
+// The lowest minor version that can hold these entries (SPEC §5): 1.1 for
+// the vector-token architecture, 1.2 for the goal anchors, so every 1.0
+// file is written as before.
 uint16_t minor_version_for(const std::vector<RawMetadata>& metadata) {
-  static const std::string vector_token = architecture_name(Architecture::kImagine2ActVectorToken);
-  for (const RawMetadata& m : metadata) {
-    if (m.key == "general.architecture" && m.value.size() == vector_token.size() &&
-        std::equal(m.value.begin(), m.value.end(), vector_token.begin()))
-      return format_minor_for(Architecture::kImagine2ActVectorToken);
+  for (const Architecture a : {Architecture::kImagine2ActVectorToken, Architecture::kImagine2ActGoalAnchor}) {
+    const std::string name = architecture_name(a);
+    for (const RawMetadata& m : metadata) {
+      if (m.key == "general.architecture" && m.value.size() == name.size() &&
+          std::equal(m.value.begin(), m.value.end(), name.begin()))
+        return format_minor_for(a);
+    }
   }
   return 0;
 }

@@ -17,6 +17,29 @@ LayerScratch encoder_scratch(const EngineCore& core) {
   return LayerScratch{b.e_qin, b.e_q, b.e_kv, b.e_o, b.e_a, b.e_h, core.attn_scratch()};
 }
 
+// The goal-anchor variant (model_format: kImagine2ActGoalAnchor, SPEC.md
+// §3 item 6): anchor i = T_obj applied to history position i, with this
+// variant's gt_matrix about the world origin: h = the normalised history
+// xyz un-normalised, a_j = ((R_j0 h_0 + R_j1 h_1) + R_j2 h_2) + t_j in
+// float32 (as the reference adds it), normalised again. Every denoising
+// step reads them (head_stage.cpp).
+void goal_anchors(EngineCore& core, const PolicyInputs& in, int64_t B, int64_t b, TensorObserver* obs) {
+  const Dims& d = core.d;
+  Buffers& buf = core.buf;
+  const float* g = in.gt_matrix.data.data() + b * 16;
+  float* xyz = buf.anchor_xyz + b * d.nanchor * 3;
+  for (int64_t i = 0; i < d.nanchor; ++i) {
+    const float* hn = buf.grip_internal + (b * d.nhist + i) * 9;
+    float h[3];
+    for (int a = 0; a < 3; ++a) h[a] = unnormalise_coordinate(hn[a], core.bounds, a);
+    for (int j = 0; j < 3; ++j) {
+      const float moved = (g[j * 4 + 0] * h[0] + g[j * 4 + 1] * h[1]) + g[j * 4 + 2] * h[2];
+      xyz[i * 3 + j] = normalise_coordinate(moved + g[j * 4 + 3], core.bounds, j);
+    }
+  }
+  emit(obs, "goal_anchor_xyz", {B, d.nanchor, 3}, b * d.nanchor * 3, xyz, d.nanchor * 3);
+}
+
 }  // namespace
 
 void emit(TensorObserver* obs, const char* name, std::initializer_list<int64_t> shape, int64_t offset,
@@ -141,6 +164,7 @@ void run_encoder(EngineCore& core, const PolicyInputs& in, const InjectedDecisio
         linear(ctx, w.transform_vec2, buf.e_q, F, 1, buf.e_o, F);
         for (int64_t f = 0; f < F; ++f) token[f] = token[f] + buf.e_o[f];
       }
+      if (d.goal_anchor) goal_anchors(core, in, B, b, obs);
     }
   }
   emit(obs, "adaln_gripper_feats", {B, d.grip_tokens, F}, 0, buf.adaln_grip, B * d.grip_tokens * F);

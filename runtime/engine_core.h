@@ -29,11 +29,12 @@ struct Dims {
   int64_t h8 = 0, w8 = 0, P = 0, N = 0;  // res3 grid, tokens per camera, all tokens
   int64_t tok = 0, idim = 0;             // instruction tokens, feature size
   int64_t nfps = 0, S = 0;               // FPS tokens; self-attention tokens L + nfps (max)
+  int64_t nanchor = 0;                   // goal anchors: nhist for the goal-anchor variant, else 0
   int64_t grip_tokens = 0;               // nhist (+1 with the transformation token)
   int64_t T = 0, steps = 0, step_ratio = 1;
   int64_t width = 0;                     // backbone stem width
   int64_t max_act = 0, max_cols = 0;     // backbone buffer sizes (floats)
-  bool instr = false, token = false, vector_token = false;
+  bool instr = false, token = false, vector_token = false, goal_anchor = false;
 };
 
 struct Buffers {
@@ -64,6 +65,7 @@ struct Buffers {
   float* grip_cos = nullptr;       // B x nhist x F
   float* grip_sin = nullptr;
   float* adaln_grip = nullptr;  // B x grip_tokens x F
+
   int64_t* fps_idx = nullptr;   // B x nfps
   double* fps_dist = nullptr;   // N
   float* e_x = nullptr;         // encoder scratch: N x F each (e_h: N x 4F, e_kv: max(N, tok) x 2F)
@@ -75,6 +77,7 @@ struct Buffers {
   float* e_kv = nullptr;
   // Phases 1-2.
   float* fps_feats = nullptr;  // B x nfps x F
+  float* anchor_xyz = nullptr;  // B x nanchor x 3 (the goal-anchor variant; read by every step)
   float* sa_cos = nullptr;     // B x S x F (rows 0..L-1 rewritten every step)
   float* sa_sin = nullptr;
   float* lang_kv = nullptr;    // lang layers x B x tok x 2F
@@ -87,6 +90,8 @@ struct Buffers {
   float* attn_scores[2] = {};
   // Phase 2.
   float* x9 = nullptr;     // B x L x 9
+  float* anchor_off = nullptr;   // L x 3 nanchor: the noisy positions' offsets to the anchors
+  float* anchor_feat = nullptr;  // L x F
   float* traj = nullptr;   // B x L x F
   float* h_qin = nullptr;  // S x F each
   float* h_q = nullptr;

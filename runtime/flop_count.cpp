@@ -63,6 +63,7 @@ StageFlops count_flops(const model_format::PolicyConfig& c, int64_t B, int64_t L
 
   const double l = static_cast<double>(L), s = l + nfps;
   double step = gemm(l, f, 9);
+  if (c.has_goal_anchors()) step += gemm(l, f, 3 * nh);  // the anchor offsets' Linear
   if (c.use_instruction)
     step += static_cast<double>(c.lang_attention_layers) * (gemm(l, f, f) + 2.0 * gemm(l, tok, f) + gemm(l, f, f));
   for (uint32_t i = 0; i < c.cross_attn_layers; ++i) step += attn_ffw(f, l, n, false, true);

@@ -95,6 +95,16 @@ void run_head(EngineCore& core, int64_t b, int64_t L, int64_t t) {
 
   // 1-2. Trajectory tokens, language attention, trajectory position code.
   linear(ctx, w.traj_encoder, x9, 9, L, buf.traj, F);
+  if (d.goal_anchor) {
+    // The goal-anchor variant: the noisy positions' offsets to the anchors
+    // (normalised units, anchor-major) through one Linear, added.
+    const float* anchors = buf.anchor_xyz + b * d.nanchor * 3;
+    for (int64_t l = 0; l < L; ++l)
+      for (int64_t i = 0; i < d.nanchor; ++i)
+        for (int a = 0; a < 3; ++a) buf.anchor_off[(l * d.nanchor + i) * 3 + a] = anchors[i * 3 + a] - pos[l * 3 + a];
+    linear(ctx, w.goal_anchor_encoder, buf.anchor_off, 3 * d.nanchor, L, buf.anchor_feat, F);
+    add(buf.traj, buf.anchor_feat, L * F, buf.traj);
+  }
   for (size_t l = 0; l < w.traj_lang.size(); ++l)
     parallel_layer(ctx, d.heads, F, w.traj_lang[l], buf.traj, L, nullptr, d.tok, buf.tpos,
                    buf.lang_kv + (static_cast<int64_t>(l) * d.B + b) * d.tok * 2 * F, sc);

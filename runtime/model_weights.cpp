@@ -186,6 +186,8 @@ Status WeightBinder::bind(ModelWeights* w) {
   const std::string h = "prediction_head.";
   const int64_t gripper_tokens = c.nhist + (c.has_transformation_token() ? 1 : 0);
   I2A_RETURN_IF_ERROR(linear(h + "traj_encoder", f, 9, true, &w->traj_encoder));
+  if (c.has_goal_anchors())
+    I2A_RETURN_IF_ERROR(linear(h + "goal_anchor_encoder", f, 3 * static_cast<int64_t>(c.nhist), true, &w->goal_anchor_encoder));
   I2A_RETURN_IF_ERROR(linear(h + "time_emb.1", f, f, true, &w->time_emb1));
   I2A_RETURN_IF_ERROR(linear(h + "time_emb.3", f, f, true, &w->time_emb3));
   I2A_RETURN_IF_ERROR(linear(h + "curr_gripper_emb.0", f, gripper_tokens * f, true, &w->gripper_emb0));

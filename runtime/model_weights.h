@@ -84,9 +84,11 @@ struct ModelWeights {
   LinearW instruction_encoder;
   std::vector<ParallelLayerW> vl_attention;
   LinearW transform_enc0, transform_enc2, transform_len_agg;
-  LinearW transform_vec0, transform_vec2;  // the vector-token variant only
+  LinearW transform_vec0, transform_vec2;  // the vector-token variants only
+
   // Head.
   LinearW traj_encoder, time_emb1, time_emb3, gripper_emb0, gripper_emb2;
+  LinearW goal_anchor_encoder;  // (F, 3 nhist), the goal-anchor variant only
   std::vector<ParallelLayerW> traj_lang;
   AttnModuleW cross_attn, self_attn, rotation_attn, position_attn;
   LinearW rotation_proj, rotation_pred0, rotation_pred2;

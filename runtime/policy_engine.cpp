@@ -131,9 +131,11 @@ Status Engine::prepare(const EngineOptions& options) {
   d.instr = c.use_instruction;
   d.token = c.has_transformation_token();
   d.vector_token = c.has_vector_token();
+  d.goal_anchor = c.has_goal_anchors();
   d.tok = d.instr ? c.instruction_tokens : 0;
   d.idim = c.instruction_dim;
   d.nfps = std::max<int64_t>(d.N / c.fps_factor, 1);
+  d.nanchor = d.goal_anchor ? d.nhist : 0;
   d.S = d.L + d.nfps;
   d.grip_tokens = d.nhist + (d.token ? 1 : 0);
   d.T = c.diffusion.train_timesteps;
@@ -202,6 +204,7 @@ Status Engine::prepare(const EngineOptions& options) {
   req(&b.grip_cos, "gripper_cos", B * d.nhist * F, 1, 1);
   req(&b.grip_sin, "gripper_sin", B * d.nhist * F, 1, 1);
   req(&b.adaln_grip, "adaln_gripper_feats", B * d.grip_tokens * F, 1, 1);
+
   req(&b.fps_idx, "fps_indices", B * d.nfps, 1, 1);
   req(&b.fps_dist, "fps_distances", N, 1, 1);
   const int64_t enc_rows = std::max<int64_t>({N, d.tok, 12, d.nhist});
@@ -213,6 +216,7 @@ Status Engine::prepare(const EngineOptions& options) {
   req(&b.e_h, "enc_hidden", enc_rows * 4 * F, 1, 1);
   req(&b.e_kv, "enc_kv", enc_rows * 2 * F, 1, 1);
   req(&b.fps_feats, "fps_feats", B * d.nfps * F, 1, 2);
+  req(&b.anchor_xyz, "goal_anchor_xyz", B * d.nanchor * 3, 1, 2);
   req(&b.sa_cos, "token_cos", B * S * F, 1, 2);
   req(&b.sa_sin, "token_sin", B * S * F, 1, 2);
   req(&b.lang_kv, "lang_kv", static_cast<int64_t>(core.w.traj_lang.size()) * B * d.tok * 2 * F, 1, 2);
@@ -235,6 +239,8 @@ Status Engine::prepare(const EngineOptions& options) {
   }
   const int64_t head_rows = std::max(S, d.T);
   req(&b.x9, "x9", B * L * 9, 2, 2);
+  req(&b.anchor_off, "goal_anchor_offsets", L * 3 * d.nanchor, 2, 2);
+  req(&b.anchor_feat, "goal_anchor_features", L * F * (d.nanchor > 0 ? 1 : 0), 2, 2);
   req(&b.traj, "traj", L * F, 2, 2);
   req(&b.h_qin, "head_qin", head_rows * F, 2, 2);
   req(&b.h_q, "head_q", head_rows * F, 2, 2);

@@ -19,14 +19,17 @@ import numpy as np
 import xxhash
 
 MAGIC = b"I2APOLCY"
-VERSION = (1, 1)          # the newest this writer knows (SPEC §5)
+VERSION = (1, 2)          # the newest this writer knows (SPEC §5)
 # 1.1 adds the architecture "imagine2act_vector_token" (this project's
-# variant) and its tensors; files of the 1.0 architectures are written as 1.0.
+# variant) and its tensors, 1.2 "imagine2act_goal_anchor" and its embedding;
+# files of the 1.0 architectures are written as 1.0.
 VECTOR_TOKEN_ARCHITECTURE = "imagine2act_vector_token"
+GOAL_ANCHOR_ARCHITECTURE = "imagine2act_goal_anchor"
+_MINOR_FOR = {VECTOR_TOKEN_ARCHITECTURE: 1, GOAL_ANCHOR_ARCHITECTURE: 2}
 
 
 def minor_version_for(metadata) -> int:
-    return 1 if metadata.get("general.architecture") == VECTOR_TOKEN_ARCHITECTURE else 0
+    return _MINOR_FOR.get(metadata.get("general.architecture"), 0)
 BYTE_ORDER_MARK = 0x01020304
 HEADER_SIZE = 128
 ALIGNMENT = 64

@@ -30,7 +30,21 @@ ARCH_DIFFUSER_ACTOR = "diffuser_actor"
 # the token along nearly one direction for every translation component, so
 # T_obj's translation reaches a small policy as about one number.
 ARCH_IMAGINE2ACT_VECTOR_TOKEN = "imagine2act_vector_token"
-ARCHITECTURES = (ARCH_IMAGINE2ACT, ARCH_DIFFUSER_ACTOR, ARCH_IMAGINE2ACT_VECTOR_TOKEN)
+# This project's second variant: the vector token plus goal anchors
+# (docs/training.md, "Session 7: goal anchors"). Anchor i is where gripper
+# state i would be after T_obj (R h + t, with this variant's gt_matrix about
+# the world origin, not the official centroid convention); at every
+# denoising step the noisy position's offsets to the nhist anchors go
+# through one Linear(3 nhist, F), added to the trajectory token. The place
+# is then a known offset from an anchor instead of a motion the policy must
+# compose itself (the paper's object-action consistency, built into the
+# input rather than only a loss). The Linear starts at zero, so a
+# vector-token policy resumed as this variant starts as itself fed the
+# origin-convention matrix (its token then sees another translation where
+# the object turns: (I - R) c).
+ARCH_IMAGINE2ACT_GOAL_ANCHOR = "imagine2act_goal_anchor"
+ARCHITECTURES = (ARCH_IMAGINE2ACT, ARCH_DIFFUSER_ACTOR, ARCH_IMAGINE2ACT_VECTOR_TOKEN,
+                 ARCH_IMAGINE2ACT_GOAL_ANCHOR)
 # The vector encoder reads T_obj's translation multiplied by this (metres to
 # decimetres, exact in float32): a move of 10-30 cm then spans about the
 # range of R's entries.
@@ -87,12 +101,22 @@ class PolicyConfig:
 
     @property
     def transformation_token(self) -> bool:
-        return self.architecture in (ARCH_IMAGINE2ACT, ARCH_IMAGINE2ACT_VECTOR_TOKEN)
+        return self.architecture in (ARCH_IMAGINE2ACT, ARCH_IMAGINE2ACT_VECTOR_TOKEN,
+                                     ARCH_IMAGINE2ACT_GOAL_ANCHOR)
 
     @property
     def vector_token(self) -> bool:
-        """The official token plus the vector encoder (this project's variant)."""
-        return self.architecture == ARCH_IMAGINE2ACT_VECTOR_TOKEN
+        """The official token plus the vector encoder (this project's variants)."""
+        return self.architecture in (ARCH_IMAGINE2ACT_VECTOR_TOKEN, ARCH_IMAGINE2ACT_GOAL_ANCHOR)
+
+    @property
+    def goal_anchor(self) -> bool:
+        """nhist goal-anchor tokens after the sampled context (this project's variant)."""
+        return self.architecture == ARCH_IMAGINE2ACT_GOAL_ANCHOR
+
+    @property
+    def num_goal_anchor_tokens(self) -> int:
+        return self.nhist if self.goal_anchor else 0
 
     @property
     def head_dim(self) -> int:
@@ -235,7 +259,12 @@ def infer_config(state_dict: Mapping, *, num_heads: int = 8, num_cameras: int = 
     if has_vector and not has_token:
         raise ConfigError("'encoder.transform_vector_encoder.*' without the official token's "
                           "'encoder.transform_scalar_encoder.*' / 'encoder.transform_len_agg.*'")
-    arch = (ARCH_IMAGINE2ACT_VECTOR_TOKEN if has_vector else ARCH_IMAGINE2ACT) if has_token \
+    has_anchor = "prediction_head.goal_anchor_encoder.weight" in state_dict
+    if has_anchor and not has_vector:
+        raise ConfigError("'prediction_head.goal_anchor_encoder.weight' without the vector token's "
+                          "'encoder.transform_vector_encoder.*'")
+    arch = (ARCH_IMAGINE2ACT_GOAL_ANCHOR if has_anchor else
+            ARCH_IMAGINE2ACT_VECTOR_TOKEN if has_vector else ARCH_IMAGINE2ACT) if has_token \
         else ARCH_DIFFUSER_ACTOR
     g = _shape(state_dict, "prediction_head.curr_gripper_emb.0.weight")
     tokens = nhist + (1 if has_token else 0)

@@ -33,6 +33,7 @@ class Fixed(NamedTuple):
     adaln_gripper_feats: torch.Tensor    # (B, M, F)
     fps_feats: torch.Tensor              # (K, B, F)
     fps_pos: torch.Tensor                # (B, K, F, 2)
+    goal_anchor_xyz: Optional[torch.Tensor] = None  # (B, nhist, 3), the goal-anchor variant only
 
 
 def normalize_pos(pos: torch.Tensor, bounds: torch.Tensor) -> torch.Tensor:
@@ -69,6 +70,20 @@ def convert_inputs(pcd_obs, curr_gripper, cfg: PolicyConfig, bounds: torch.Tenso
     b, n = rot.shape[:2]
     rot6d = matrix_to_ortho6d(rot.reshape(b * n, 3, 3)).reshape(b, n, 6)
     return pcd, torch.cat([gripper[..., :3], rot6d], dim=-1)
+
+
+def goal_anchor_xyz(cfg: PolicyConfig, gripper, gt_matrix) -> torch.Tensor:
+    """This project's goal anchors (config.ARCH_IMAGINE2ACT_GOAL_ANCHOR):
+    anchor i = T_obj applied to history position i, with T_obj about the
+    world origin (this variant's gt_matrix convention): h = the normalised
+    history xyz un-normalised, a = ((R0 h0 + R1 h1) + R2 h2) + t column by
+    column in float32, normalised again. (B, nhist, 3)."""
+    bounds = torch.as_tensor(cfg.workspace_bounds)
+    h = unnormalize_pos(gripper[..., :3], bounds)                    # (B, nhist, 3) metres
+    r = gt_matrix[:, :3, :3].to(torch.float32)
+    t = gt_matrix[:, :3, 3].to(torch.float32)
+    moved = (r[:, None, :, 0] * h[..., 0:1] + r[:, None, :, 1] * h[..., 1:2]) + r[:, None, :, 2] * h[..., 2:3]
+    return normalize_pos(moved + t[:, None, :], bounds)
 
 
 def _rearrange_cams(x: torch.Tensor, ncam: int) -> torch.Tensor:
@@ -142,6 +157,7 @@ def encode(w, cfg: PolicyConfig, rgb_obs, pcd, instruction, gripper, gt_matrix,
 
     # 7.5 transformation token: [R row-major, t] -> 12 tokens -> 1 token.
     adaln_gripper_feats = gripper_feats
+    anchors = None
     if cfg.transformation_token:
         vec = torch.cat([gt_matrix[:, :3, :3].reshape(bsz, -1), gt_matrix[:, :3, 3]], dim=-1)
         tok = linear(F.relu(linear(vec.unsqueeze(-1), w, "encoder.transform_scalar_encoder.0.")),
@@ -155,5 +171,8 @@ def encode(w, cfg: PolicyConfig, rgb_obs, pcd, instruction, gripper, gt_matrix,
             hidden = F.relu(linear(vec * scale, w, "encoder.transform_vector_encoder.0."))
             token = token + linear(hidden, w, "encoder.transform_vector_encoder.2.").unsqueeze(1)
         adaln_gripper_feats = torch.cat([gripper_feats, token], dim=1)
+        if cfg.goal_anchor:
+            anchors = goal_anchor_xyz(cfg, gripper, gt_matrix)
+            record("goal_anchor_xyz", anchors)
     record("adaln_gripper_feats", adaln_gripper_feats)
-    return Fixed(context_feats, context, instr_feats, adaln_gripper_feats, fps_feats, fps_pos)
+    return Fixed(context_feats, context, instr_feats, adaln_gripper_feats, fps_feats, fps_pos, anchors)

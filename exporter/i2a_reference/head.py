@@ -30,6 +30,11 @@ def denoising_head(w, cfg: PolicyConfig, trajectory: torch.Tensor, timestep: tor
 
     # 8.1-8.2 trajectory tokens, language attention, step-index code.
     traj = linear(trajectory, w, H + "traj_encoder.")
+    if cfg.goal_anchor:
+        # This project's variant: the noisy position's offsets to the goal
+        # anchors (normalised units), anchor-major, through one Linear.
+        off = (fx.goal_anchor_xyz[:, None, :, :] - trajectory[:, :, None, :3]).reshape(bsz, length, -1)
+        traj = traj + linear(off, w, H + "goal_anchor_encoder.")
     tpos = sinusoidal(f, torch.arange(0, length, device=traj.device))[None].repeat(bsz, 1, 1)
     if cfg.use_instruction:
         for i in range(cfg.lang_attention_layers):

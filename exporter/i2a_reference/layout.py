@@ -177,6 +177,8 @@ def checkpoint_layout(cfg: PolicyConfig,
         s += _linear("encoder.transform_vector_encoder.2", f, f)
     h = "prediction_head."
     s += _linear(f"{h}traj_encoder", f, 9)
+    if cfg.goal_anchor:
+        s += _linear(f"{h}goal_anchor_encoder", f, 3 * cfg.nhist)
     s += _linear(f"{h}time_emb.1", f, f) + _linear(f"{h}time_emb.3", f, f)
     s += _linear(f"{h}curr_gripper_emb.0", f, cfg.gripper_tokens * f)
     s += _linear(f"{h}curr_gripper_emb.2", f, f)

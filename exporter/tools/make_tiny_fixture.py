@@ -25,6 +25,9 @@ Variants (one folder each):
                                  vector token's two Linear layers, backbone
                                  (1, 1, 1, 1), F=12, 2 heads, 32x32, bare state
                                  dict, B=2, L=1
+  fixtures/tiny/goal_anchor/     this project's imagine2act_goal_anchor variant
+                                 (format 1.2): vector_token's layout plus the
+                                 goal-anchor embedding, B=1, L=1
 
 Usage: make_tiny_fixture.py [--out DIR] [--only FOLDER]   (default: <repo>/fixtures/tiny, all)
 Run with /usr/bin/python3; torch is pinned to one thread.
@@ -120,6 +123,10 @@ VARIANTS = [
                                          embedding_dim=12, num_heads=2, backbone_layers=(1, 1, 1, 1),
                                          image_size=(32, 32)),
      41, 42, 43, 2, 1, "bare"),
+    ("goal_anchor", dataclasses.replace(TINY_I2A, architecture="imagine2act_goal_anchor",
+                                        embedding_dim=12, num_heads=2, backbone_layers=(1, 1, 1, 1),
+                                        image_size=(32, 32)),
+     51, 52, 53, 1, 1, "bare"),
 ]
 INPUT_NAMES = ("rgb_obs", "pcd_obs", "instruction", "curr_gripper", "gt_matrix", "trajectory_mask")
 

@@ -58,7 +58,7 @@ const std::vector<CorruptCase>& cases() {
       {"bad_magic", {}, [](auto* b) { (*b)[0] = 'X'; fix_checksums(b); }, "bad magic"},
       {"wrong_byte_order", {}, [](auto* b) { poke<uint32_t>(b, kOffByteOrderMark, 0x04030201u); fix_checksums(b); }, "byte-order mark is 0x0000000004030201"},
       {"future_major_version", {}, [](auto* b) { poke<uint16_t>(b, kOffVersionMajor, 2); fix_checksums(b); }, "format version 2.0 is not supported"},
-      {"future_minor_version", {}, [](auto* b) { poke<uint16_t>(b, kOffVersionMinor, 2); fix_checksums(b); }, "format version 1.2 is not supported"},
+      {"future_minor_version", {}, [](auto* b) { poke<uint16_t>(b, kOffVersionMinor, 3); fix_checksums(b); }, "format version 1.3 is not supported"},
       {"header_checksum", {}, [](auto* b) { (*b)[kOffFileSize] ^= 1; }, "header checksum mismatch"},
       {"bad_header_size", {}, [](auto* b) { poke<uint32_t>(b, kOffHeaderSize, 256); fix_checksums(b); }, "header_size is 256, expected 128"},
       {"bad_alignment", {}, [](auto* b) { poke<uint32_t>(b, kOffAlignment, 32); fix_checksums(b); }, "alignment is 32, expected 64"},

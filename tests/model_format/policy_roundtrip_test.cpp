@@ -66,7 +66,8 @@ TEST(PolicyRoundTrip, MetadataKeySetIsTheSpecs) {
 }
 
 TEST(PolicyRoundTrip, EveryArchitectureWithAndWithoutInstruction) {
-  for (auto arch : {Architecture::kImagine2Act, Architecture::kDiffuserActor, Architecture::kImagine2ActVectorToken}) {
+  for (auto arch : {Architecture::kImagine2Act, Architecture::kDiffuserActor, Architecture::kImagine2ActVectorToken,
+                    Architecture::kImagine2ActGoalAnchor}) {
     for (bool instr : {true, false}) {
       PolicyConfig c = tiny_config();
       c.architecture = arch;
@@ -79,11 +80,15 @@ TEST(PolicyRoundTrip, EveryArchitectureWithAndWithoutInstruction) {
       EXPECT_EQ(file.value()->config().architecture, arch);
       EXPECT_EQ(file.value()->find("encoder.transform_len_agg.weight") != nullptr, arch != Architecture::kDiffuserActor);
       EXPECT_EQ(file.value()->find("encoder.transform_vector_encoder.0.weight") != nullptr,
-                arch == Architecture::kImagine2ActVectorToken);
+                arch == Architecture::kImagine2ActVectorToken || arch == Architecture::kImagine2ActGoalAnchor);
+      EXPECT_EQ(file.value()->find("prediction_head.goal_anchor_encoder.weight") != nullptr,
+                arch == Architecture::kImagine2ActGoalAnchor);
       EXPECT_EQ(file.value()->find("encoder.instruction_encoder.weight") != nullptr, instr);
       // The official architectures stay format 1.0 (older readers open
-      // them); only the vector-token variant needs 1.1.
-      EXPECT_EQ(file.value()->summary().version_minor, arch == Architecture::kImagine2ActVectorToken ? 1 : 0);
+      // them); the vector-token variant needs 1.1, the goal anchors 1.2.
+      EXPECT_EQ(file.value()->summary().version_minor, arch == Architecture::kImagine2ActVectorToken ? 1
+                                                       : arch == Architecture::kImagine2ActGoalAnchor ? 2
+                                                                                                      : 0);
     }
   }
 }
@@ -100,6 +105,21 @@ TEST(PolicyRoundTrip, VectorTokenInAFileThatSays10IsRefusedByName) {
   auto file = PolicyFile::from_bytes(aligned.span());
   ASSERT_FALSE(file.is_ok());
   EXPECT_NE(file.status().message().find("'imagine2act_vector_token' needs format 1.1, the file says 1.0"), std::string::npos)
+      << file.status().message();
+}
+
+TEST(PolicyRoundTrip, GoalAnchorsInAFileThatSays11AreRefusedByName) {
+  PolicyConfig c = tiny_config();
+  c.architecture = Architecture::kImagine2ActGoalAnchor;
+  auto tensors = synthesize_tensors(&c, 1);
+  std::vector<uint8_t> bytes = serialize_policy(config_to_metadata(c), tensors);
+  ASSERT_EQ(peek<uint16_t>(bytes, wire::kOffVersionMinor), 2);
+  poke<uint16_t>(&bytes, wire::kOffVersionMinor, 1);
+  fix_checksums(&bytes);
+  AlignedBytes aligned(bytes);
+  auto file = PolicyFile::from_bytes(aligned.span());
+  ASSERT_FALSE(file.is_ok());
+  EXPECT_NE(file.status().message().find("'imagine2act_goal_anchor' needs format 1.2, the file says 1.1"), std::string::npos)
       << file.status().message();
 }
 

@@ -21,7 +21,8 @@ foreach(module
     test_training_canonical
     test_training_export
     test_training_diagnose
-    test_training_vector_token)
+    test_training_vector_token
+    test_training_goal_anchor)
   add_test(NAME python.${module}
            COMMAND ${I2A_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/run_unittest.py ${module}
            WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR})
@@ -30,11 +31,11 @@ foreach(module
 endforeach()
 
 # Policy files of the tiny fixtures for other tests (e.g. the runtime's golden
-# tests): ${PROJECT_BINARY_DIR}/fixtures/tiny/{tiny,ncam1,diffuser_actor,vector_token}.i2a.
+# tests): ${PROJECT_BINARY_DIR}/fixtures/tiny/{tiny,ncam1,diffuser_actor,vector_token,goal_anchor}.i2a.
 # A test that needs them declares FIXTURES_REQUIRED i2a_tiny_policies.
 set(I2A_TINY_POLICY_DIR ${PROJECT_BINARY_DIR}/fixtures/tiny)
 file(MAKE_DIRECTORY ${I2A_TINY_POLICY_DIR})
-foreach(variant tiny ncam1 diffuser_actor vector_token)
+foreach(variant tiny ncam1 diffuser_actor vector_token goal_anchor)
   if(variant STREQUAL "tiny")
     set(src ${PROJECT_SOURCE_DIR}/fixtures/tiny)
   else()

@@ -95,7 +95,7 @@ class TinyFixture(unittest.TestCase):
 
     def test_size_budget(self):
         size = sum(os.path.getsize(os.path.join(sup.TINY, f)) for f in _files(sup.TINY))
-        self.assertLess(size, 2_500_000, f"fixtures/tiny grew to {size} bytes")
+        self.assertLess(size, 3_000_000, f"fixtures/tiny grew to {size} bytes")
 
 
 if __name__ == "__main__":

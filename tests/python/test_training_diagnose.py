@@ -102,7 +102,7 @@ def episode(grasp, t_origin, centroid):
     t_centroid[:3, 3] = t_origin[:3, :3] @ centroid + t_origin[:3, 3] - centroid
     z = np.zeros((6, 3, 2, 2), np.float32)
     return Episode("e", z.astype(np.uint8), z, action, action.copy(), z[0], z[0],
-                   t_centroid.astype(np.float32), t_origin.astype(np.float32), 0)
+                   t_centroid.astype(np.float32), t_origin.astype(np.float32), t_origin.astype(np.float32), 0)
 
 
 class PlaceFitTest(unittest.TestCase):

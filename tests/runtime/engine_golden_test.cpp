@@ -34,6 +34,7 @@ const char* kIntermediates[] = {
     "rgb_normalized", "backbone_res1_cam0", "backbone_res2_cam0", "backbone_res3_cam0", "backbone_res4_cam0",
     "backbone_res5_cam0", "fpn_res3", "context_feats_pre_vl", "instr_feats", "context", "context_feats",
     "curr_gripper_internal", "gripper_feats", "adaln_gripper_feats", "fps_feats", "fps_pos",
+    "goal_anchor_xyz",  // the goal-anchor variant only
     "steps_trajectory_in", "steps_x0_pos", "steps_x0_rot", "steps_prev_pos", "steps_prev_rot",
     "trajectory_final_internal"};
 
@@ -211,7 +212,8 @@ TEST_P(TinyFixture, MatchesTheReference) {
   check_golden(fixture, policy, 2, GoldenMode{.replay_decisions = true});
 }
 
-INSTANTIATE_TEST_SUITE_P(Fixtures, TinyFixture, ::testing::Values("", "/ncam1", "/diffuser_actor", "/vector_token"));
+INSTANTIATE_TEST_SUITE_P(Fixtures, TinyFixture, ::testing::Values("", "/ncam1", "/diffuser_actor", "/vector_token",
+                                                                  "/goal_anchor"));
 
 }  // namespace
 }  // namespace i2a::runtime

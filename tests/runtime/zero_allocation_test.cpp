@@ -68,6 +68,26 @@ TEST(ZeroAllocation, ThousandInferencesAfterPrepare) {
   EXPECT_EQ(n, 0);
 }
 
+// The goal-anchor variant's per-step offsets live in the arena too.
+TEST(ZeroAllocation, GoalAnchorVariantAfterPrepare) {
+  if (!I2A_COUNTING_ALLOCATOR) GTEST_SKIP() << "counting allocator disabled under sanitizers";
+  auto config = tiny_config(true, true, 2, 10);
+  config.architecture = model_format::Architecture::kImagine2ActGoalAnchor;
+  const std::string path = write_tiny_policy(config, 22, "zero_alloc_goal_anchor");
+  auto e = Engine::load(path);
+  ASSERT_TRUE(e.is_ok()) << e.status().message();
+  EngineOptions o;
+  o.threads = 2;
+  o.max_batch = 2;
+  o.max_traj_len = 2;
+  ASSERT_TRUE(e.value()->prepare(o).is_ok());
+  auto inputs = make_inputs(config, 2, 2, 3);
+  std::vector<float> out(32);
+  const long n = count_allocations_over(*e.value(), inputs->inputs, 300, out);
+  std::printf("goal-anchor variant: allocations during 300 inferences: %ld\n", n);
+  EXPECT_EQ(n, 0);
+}
+
 // The opt-in modes allocate nothing after prepare either.
 TEST(ZeroAllocation, OptInModesAfterPrepare) {
   if (!I2A_COUNTING_ALLOCATOR) GTEST_SKIP() << "counting allocator disabled under sanitizers";

@@ -28,7 +28,8 @@ EXPORTER = os.path.join(REPO, "exporter", "i2a-export")
 def _arch_args(p: argparse.ArgumentParser) -> None:
     d = TrainOptions()
     a = p.add_argument_group("architecture (defaults: the small configuration)")
-    a.add_argument("--architecture", default=d.architecture, choices=["imagine2act", "diffuser_actor", "imagine2act_vector_token"],
+    a.add_argument("--architecture", default=d.architecture, choices=["imagine2act", "diffuser_actor", "imagine2act_vector_token",
+                                                                      "imagine2act_goal_anchor"],
                    help="diffuser_actor = without the transformation token; imagine2act_vector_token = "
                         "the official token plus a vector encoder of T_obj (this project's variant, "
                         "docs/training.md)")

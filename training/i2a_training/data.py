@@ -51,7 +51,10 @@ class Episode(NamedTuple):
     goal_rgb: np.ndarray     # (3, H, W) float32 in [0, 1]
     goal_xyz: np.ndarray     # (3, H, W) float32
     t_obj: np.ndarray        # (4, 4) float32, centroid convention
-    t_obj_origin: np.ndarray  # (4, 4) float32, origin convention
+    t_obj_origin: np.ndarray  # (4, 4) float32, origin convention (following canonical labels)
+    # The goal stage's T_obj about the world origin as written (never
+    # canonicalised): the goal-anchor variant's gt_matrix, as the demo feeds it.
+    t_obj_origin_estimated: np.ndarray
     instruction: int
 
 
@@ -87,6 +90,7 @@ def load_episode(d: str, canonical_yaw: bool = False) -> Episode:
     action = _load(os.path.join(d, "action.npy"), (k, 8), np.float32)
     gripper = _load(os.path.join(d, "gripper.npy"), (k, 8), np.float32)
     t_obj_origin = _load(os.path.join(d, "t_obj_origin.npy"), (4, 4), np.float32)
+    t_obj_origin_estimated = t_obj_origin.copy()
     if canonical_yaw:
         try:
             order = read_symmetry_order(d)
@@ -100,7 +104,7 @@ def load_episode(d: str, canonical_yaw: bool = False) -> Episode:
         goal_rgb=_load(os.path.join(d, "goal_rgb.npy"), (3, h, w), np.float32),
         goal_xyz=_load(os.path.join(d, "goal_xyz.npy"), (3, h, w), np.float32),
         t_obj=_load(os.path.join(d, "t_obj.npy"), (4, 4), np.float32),
-        t_obj_origin=t_obj_origin,
+        t_obj_origin=t_obj_origin, t_obj_origin_estimated=t_obj_origin_estimated,
         instruction=int(_load(os.path.join(d, "instruction.npy"), (1,), np.int64)[0]))
 
 
@@ -213,6 +217,7 @@ def episode_frames(demos: Demonstrations, e: Episode, frames: Sequence[int], nhi
             "instruction": instr.contiguous(),
             "gt_matrix": torch.from_numpy(e.t_obj).unsqueeze(0).expand(m, -1, -1).contiguous(),
             "t_obj_origin": torch.from_numpy(e.t_obj_origin).unsqueeze(0).expand(m, -1, -1).contiguous(),
+            "gt_matrix_origin": torch.from_numpy(e.t_obj_origin_estimated).unsqueeze(0).expand(m, -1, -1).contiguous(),
             "edge_mask": torch.from_numpy(edge_mask(m))}
 
 

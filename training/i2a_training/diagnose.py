@@ -95,6 +95,12 @@ def collinearity(jac: np.ndarray) -> Dict[str, float]:
 
 
 def _predict(tensors, cfg: PolicyConfig, frames, sel, gt_matrix, seed: int) -> np.ndarray:
+    """gt_matrix: centroid convention (possibly with its translation moved).
+    The goal-anchor variant reads T_obj about the world origin: it gets the
+    frames' origin-convention matrix moved by the same translation (a change
+    of t is the same displacement in both conventions)."""
+    if cfg.goal_anchor:
+        gt_matrix = frames["gt_matrix_origin"][sel] + (gt_matrix - frames["gt_matrix"][sel])
     inputs = {"rgb_obs": frames["rgb"][sel], "pcd_obs": frames["pcd"][sel],
               "curr_gripper": frames["history"][sel],
               "trajectory_mask": torch.zeros((len(sel), 1), dtype=torch.bool),

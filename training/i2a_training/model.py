@@ -33,6 +33,10 @@ from i2a_reference.weights import Weights
 BUFFER_SUFFIXES = ("running_mean", "running_var", "num_batches_tracked")
 VECTOR_TOKEN = "encoder.transform_vector_encoder."
 VECTOR_TOKEN_OUTPUT = VECTOR_TOKEN + "2."
+GOAL_ANCHOR = "prediction_head.goal_anchor_encoder."
+# The tensors of this project's variants: their own optimizer groups (after
+# the official two) and learning rate.
+VARIANT_PREFIXES = (VECTOR_TOKEN, GOAL_ANCHOR)
 NO_DECAY = "bias"          # doc §5: the only pattern that matches any name
 WEIGHT_DECAY = 5e-4
 
@@ -96,6 +100,8 @@ def init_state_dict(cfg: PolicyConfig, seed: int) -> "OrderedDict[str, torch.Ten
             t.zero_()                                  # AdaLN output starts at identity
         elif name.startswith(VECTOR_TOKEN_OUTPUT):
             t.zero_()                                  # the vector token starts as the official one
+        elif name.startswith(GOAL_ANCHOR):
+            t.zero_()                                  # the anchors start unused: the vector-token policy
         elif s.kind == "norm_weight":
             t.fill_(1.0)
         elif ".norm" in name and name.endswith(".bias"):
@@ -132,7 +138,7 @@ def optimizer_groups(params: Dict[str, torch.Tensor], lr: float,
     for name, p in params.items():
         if is_buffer(name):
             continue
-        vec = name.startswith(VECTOR_TOKEN)
+        vec = name.startswith(VARIANT_PREFIXES)
         if NO_DECAY in name:
             (vec_no_decay if vec else no_decay).append(p)
         else:
@@ -183,6 +189,46 @@ def add_vector_token(sd: Dict[str, torch.Tensor], fresh: Dict[str, torch.Tensor]
     return out, opt_state
 
 
+def add_goal_anchor(sd: Dict[str, torch.Tensor], fresh: Dict[str, torch.Tensor],
+                    opt_state: dict) -> Tuple["OrderedDict[str, torch.Tensor]", dict]:
+    """A vector-token checkpoint resumed as the goal-anchor variant: the
+    anchor encoder (zero) comes from `fresh`; its tensors are appended to the
+    variant's two groups (bias to no-decay, weight to decay) after the
+    resumed ones, so the AdamW state keeps its indices and the new tensors
+    start with none."""
+    missing = [k for k in fresh if k not in sd]
+    if any(not k.startswith(GOAL_ANCHOR) for k in missing):
+        raise ValueError("the checkpoint lacks tensors other than the goal anchors': " +
+                         ", ".join(k for k in missing if not k.startswith(GOAL_ANCHOR)))
+    extra = [k for k in sd if k not in fresh]
+    if extra:
+        raise ValueError("the checkpoint has tensors the configuration does not: " + ", ".join(extra))
+    out: "OrderedDict[str, torch.Tensor]" = OrderedDict((k, sd[k] if k in sd else v) for k, v in fresh.items())
+    if opt_state:
+        groups = [dict(g) for g in opt_state["param_groups"]]
+        if len(groups) != 4:
+            raise ValueError(f"expected the vector-token optimizer's 4 parameter groups, got {len(groups)}")
+        # Renumber: torch numbers parameters group by group, so the new
+        # tensors' slots shift the decay group's indices by one.
+        old = [list(g["params"]) for g in groups]
+        new_no_decay = [k for k in missing if NO_DECAY in k]
+        new_decay = [k for k in missing if NO_DECAY not in k]
+        sizes = [len(old[0]), len(old[1]), len(old[2]) + len(new_no_decay), len(old[3]) + len(new_decay)]
+        state, start, remap = {}, 0, {}
+        for gi, g in enumerate(old):
+            for j, idx in enumerate(g):
+                remap[idx] = start + j
+            start += sizes[gi]
+        for idx, st in opt_state["state"].items():
+            state[remap[idx]] = st
+        start = 0
+        for gi in range(4):
+            groups[gi]["params"] = list(range(start, start + sizes[gi]))
+            start += sizes[gi]
+        opt_state = {"state": state, "param_groups": groups}
+    return out, opt_state
+
+
 def target_internal(target: torch.Tensor, cfg: PolicyConfig, bounds: torch.Tensor) -> torch.Tensor:
     """(B, L, 8) keyposes (xyz, quaternion in cfg order, openness) -> (B, L, 9)
     normalised xyz + 6D, with the same conversion as the gripper history."""
@@ -195,7 +241,9 @@ def encode_batch(w: Weights, cfg: PolicyConfig, batch: Dict[str, torch.Tensor],
                  bounds: torch.Tensor) -> Fixed:
     pcd, history = convert_inputs(batch["pcd"], batch["history"], cfg, bounds)
     instr = batch["instruction"] if cfg.use_instruction else None
-    gt = batch["gt_matrix"] if cfg.transformation_token else None
+    # The goal-anchor variant reads T_obj about the world origin (its anchors
+    # are T_obj applied to the history poses); the others the centroid convention.
+    gt = (batch["gt_matrix_origin"] if cfg.goal_anchor else batch["gt_matrix"]) if cfg.transformation_token else None
     return encode(w, cfg, batch["rgb"], pcd, instr, history, gt, lambda name, t: None)
 
 
@@ -219,5 +267,5 @@ def dead_tensor_names(cfg: PolicyConfig) -> List[str]:
 
 
 __all__ = ["TrainingWeights", "init_state_dict", "make_parameters", "optimizer_groups",
-           "make_optimizer", "add_vector_token", "target_internal", "encode_batch", "head", "count_parameters",
+           "make_optimizer", "add_vector_token", "add_goal_anchor", "target_internal", "encode_batch", "head", "count_parameters",
            "dead_tensor_names"]

@@ -31,7 +31,7 @@ from .data import ChunkSampler, dataset_summary, load_demonstrations, workspace_
 from .evaluate import evaluate
 from .losses import (SOFT_WEIGHT, add_noise, diffusion_loss, schedule_tensors,
                      soft_pose_loss)
-from .model import (VECTOR_TOKEN, add_vector_token, TrainingWeights, count_parameters, encode_batch, head, init_state_dict,
+from .model import (GOAL_ANCHOR, VECTOR_TOKEN, add_goal_anchor, add_vector_token, TrainingWeights, count_parameters, encode_batch, head, init_state_dict,
                     make_optimizer, make_parameters, target_internal)
 from .plots import plot_losses
 
@@ -189,6 +189,9 @@ def train(o: TrainOptions, command: Optional[List[str]] = None) -> Dict:
         if cfg.vector_token and not any(k.startswith(VECTOR_TOKEN) for k in sd):
             # An official-token policy continued as the vector-token variant.
             sd, opt_state = add_vector_token(sd, fresh, opt_state)
+        if cfg.goal_anchor and not any(k.startswith(GOAL_ANCHOR) for k in sd):
+            # A vector-token policy continued with goal anchors.
+            sd, opt_state = add_goal_anchor(sd, fresh, opt_state)
     params = make_parameters(sd)
     optimizer = make_optimizer(params, o.lr, o.vector_lr)
     if opt_state:
