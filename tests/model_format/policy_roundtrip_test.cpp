@@ -93,34 +93,30 @@ TEST(PolicyRoundTrip, EveryArchitectureWithAndWithoutInstruction) {
   }
 }
 
-TEST(PolicyRoundTrip, VectorTokenInAFileThatSays10IsRefusedByName) {
+// A variant's file whose header claims one minor version less than the
+// variant needs is refused, with both versions and the variant named.
+void expect_refused_below_its_minor(Architecture arch, uint16_t minor, const std::string& message) {
   PolicyConfig c = tiny_config();
-  c.architecture = Architecture::kImagine2ActVectorToken;
+  c.architecture = arch;
   auto tensors = synthesize_tensors(&c, 1);
   std::vector<uint8_t> bytes = serialize_policy(config_to_metadata(c), tensors);
-  ASSERT_EQ(peek<uint16_t>(bytes, wire::kOffVersionMinor), 1);
-  poke<uint16_t>(&bytes, wire::kOffVersionMinor, 0);
+  ASSERT_EQ(peek<uint16_t>(bytes, wire::kOffVersionMinor), minor);
+  poke<uint16_t>(&bytes, wire::kOffVersionMinor, static_cast<uint16_t>(minor - 1));
   fix_checksums(&bytes);
   AlignedBytes aligned(bytes);
   auto file = PolicyFile::from_bytes(aligned.span());
   ASSERT_FALSE(file.is_ok());
-  EXPECT_NE(file.status().message().find("'imagine2act_vector_token' needs format 1.1, the file says 1.0"), std::string::npos)
-      << file.status().message();
+  EXPECT_NE(file.status().message().find(message), std::string::npos) << file.status().message();
+}
+
+TEST(PolicyRoundTrip, VectorTokenInAFileThatSays10IsRefusedByName) {
+  expect_refused_below_its_minor(Architecture::kImagine2ActVectorToken, 1,
+                                 "'imagine2act_vector_token' needs format 1.1, the file says 1.0");
 }
 
 TEST(PolicyRoundTrip, GoalAnchorsInAFileThatSays11AreRefusedByName) {
-  PolicyConfig c = tiny_config();
-  c.architecture = Architecture::kImagine2ActGoalAnchor;
-  auto tensors = synthesize_tensors(&c, 1);
-  std::vector<uint8_t> bytes = serialize_policy(config_to_metadata(c), tensors);
-  ASSERT_EQ(peek<uint16_t>(bytes, wire::kOffVersionMinor), 2);
-  poke<uint16_t>(&bytes, wire::kOffVersionMinor, 1);
-  fix_checksums(&bytes);
-  AlignedBytes aligned(bytes);
-  auto file = PolicyFile::from_bytes(aligned.span());
-  ASSERT_FALSE(file.is_ok());
-  EXPECT_NE(file.status().message().find("'imagine2act_goal_anchor' needs format 1.2, the file says 1.1"), std::string::npos)
-      << file.status().message();
+  expect_refused_below_its_minor(Architecture::kImagine2ActGoalAnchor, 2,
+                                 "'imagine2act_goal_anchor' needs format 1.2, the file says 1.1");
 }
 
 TEST(PolicyRoundTrip, SynthIsDeterministicAndSeedMatters) {

@@ -39,20 +39,8 @@ from i2a_training.cli import export_command  # noqa: E402
 from i2a_training.data import all_frames, load_demonstrations  # noqa: E402
 from i2a_training.model import VECTOR_TOKEN, encode_batch, init_state_dict  # noqa: E402
 from i2a_training.synthetic import write_synthetic_demos  # noqa: E402
-from i2a_training.train import TrainOptions, policy_config, train  # noqa: E402
-
-TINY = dict(embedding_dim=12, num_heads=2, nhist=3, backbone_width=2, backbone_layers=(1, 1, 1, 1),
-            vl_attention_layers=1, gripper_context_layers=1, cross_attn_layers=1,
-            self_attn_layers=1, rotation_self_attn_layers=1, position_self_attn_layers=1,
-            lang_attention_layers=1, chunks=2, threads=1, progress=False,
-            checkpoint_every=0, lr=1e-3)
-
-
-def run(data, out, **kw):
-    o = TrainOptions(data=data, out=out, seed=3, **{**TINY, **kw})
-    report = train(o, ["test"])
-    torch.set_num_threads(1)
-    return report
+from i2a_training.train import TrainOptions, policy_config  # noqa: E402
+from training_tiny import TINY, run  # noqa: E402
 
 
 class VectorToken(unittest.TestCase):

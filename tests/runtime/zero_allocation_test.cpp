@@ -10,6 +10,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
+#include <memory>
 #include <new>
 
 #include "tests/runtime/runtime_test_support.h"
@@ -38,6 +39,21 @@ long count_allocations_over(Engine& e, const PolicyInputs& in, int inferences, s
   return g_allocations.load();
 }
 
+// The tiny policy loaded and prepared for B = 2, L = 2 on 2 threads (the
+// three tests below); `o` may set an opt-in mode first.
+std::unique_ptr<Engine> prepared_tiny_engine(const model_format::PolicyConfig& config, uint64_t seed,
+                                             const std::string& name, EngineOptions o = {}) {
+  auto e = Engine::load(write_tiny_policy(config, seed, name));
+  EXPECT_TRUE(e.is_ok()) << e.status().message();
+  if (!e.is_ok()) return nullptr;
+  o.threads = 2;
+  o.max_batch = 2;
+  o.max_traj_len = 2;
+  const Status st = e.value()->prepare(o);
+  EXPECT_TRUE(st.is_ok()) << st.message();
+  return st.is_ok() ? std::move(e.value()) : nullptr;
+}
+
 TEST(ZeroAllocation, CounterSeesAllocations) {
   if (!I2A_COUNTING_ALLOCATOR) GTEST_SKIP() << "counting allocator disabled under sanitizers";
   g_allocations.store(0);
@@ -53,18 +69,12 @@ TEST(ZeroAllocation, CounterSeesAllocations) {
 TEST(ZeroAllocation, ThousandInferencesAfterPrepare) {
   if (!I2A_COUNTING_ALLOCATOR) GTEST_SKIP() << "counting allocator disabled under sanitizers";
   const auto config = tiny_config(true, true, 2, 10);
-  const std::string path = write_tiny_policy(config, 21, "zero_alloc");
-  auto e = Engine::load(path);
-  ASSERT_TRUE(e.is_ok());
-  EngineOptions o;
-  o.threads = 2;
-  o.max_batch = 2;
-  o.max_traj_len = 2;
-  ASSERT_TRUE(e.value()->prepare(o).is_ok());
+  const std::unique_ptr<Engine> e = prepared_tiny_engine(config, 21, "zero_alloc");
+  ASSERT_NE(e, nullptr);
   auto inputs = make_inputs(config, 2, 2, 3);
   std::vector<float> out(32);
-  const long n = count_allocations_over(*e.value(), inputs->inputs, 1000, out);
-  std::printf("allocations during 1000 inferences: %ld (arena %zu bytes)\n", n, e.value()->arena_report().total_bytes);
+  const long n = count_allocations_over(*e, inputs->inputs, 1000, out);
+  std::printf("allocations during 1000 inferences: %ld (arena %zu bytes)\n", n, e->arena_report().total_bytes);
   EXPECT_EQ(n, 0);
 }
 
@@ -73,17 +83,11 @@ TEST(ZeroAllocation, GoalAnchorVariantAfterPrepare) {
   if (!I2A_COUNTING_ALLOCATOR) GTEST_SKIP() << "counting allocator disabled under sanitizers";
   auto config = tiny_config(true, true, 2, 10);
   config.architecture = model_format::Architecture::kImagine2ActGoalAnchor;
-  const std::string path = write_tiny_policy(config, 22, "zero_alloc_goal_anchor");
-  auto e = Engine::load(path);
-  ASSERT_TRUE(e.is_ok()) << e.status().message();
-  EngineOptions o;
-  o.threads = 2;
-  o.max_batch = 2;
-  o.max_traj_len = 2;
-  ASSERT_TRUE(e.value()->prepare(o).is_ok());
+  const std::unique_ptr<Engine> e = prepared_tiny_engine(config, 22, "zero_alloc_goal_anchor");
+  ASSERT_NE(e, nullptr);
   auto inputs = make_inputs(config, 2, 2, 3);
   std::vector<float> out(32);
-  const long n = count_allocations_over(*e.value(), inputs->inputs, 300, out);
+  const long n = count_allocations_over(*e, inputs->inputs, 300, out);
   std::printf("goal-anchor variant: allocations during 300 inferences: %ld\n", n);
   EXPECT_EQ(n, 0);
 }
